@@ -1,0 +1,1 @@
+"""Disaster response: buildings burn, responders move as pymunk bodies, a market allocates them."""

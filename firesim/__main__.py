@@ -1,0 +1,5 @@
+import sys
+
+from firesim.cli import main
+
+sys.exit(main())

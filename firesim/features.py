@@ -1,0 +1,105 @@
+"""Task features (DESIGN §4): the paper's eight, each normalised to be comparable across worlds.
+
+| name            | meaning                                                              | range  |
+|-----------------|----------------------------------------------------------------------|--------|
+| fire            | 1 if the building is burning                                         | 0/1    |
+| size            | footprint area over the world's mean footprint                       | ~0..3  |
+| health          | fuel left in the building                                            | 0..1   |
+| closest_task    | exp(-gap / 10 m) to the nearest other task (wall to wall)            | 0..1   |
+| closest_agent   | exp(-travel time / 25 s) of the nearest responder                    | 0..1   |
+| blurred_size    | Gaussian-blurred (sigma 15 m) size of the other tasks, over the      | ~0..1  |
+|                 | world's largest such density at the start                            |        |
+| blurred_health  | the same for health (how much intact building stands around it)      | ~0..1  |
+| constant        | 1                                                                    | 1      |
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from firesim import geometry
+from firesim.world import World
+
+FEATURE_NAMES = ("fire", "size", "health", "closest_task", "closest_agent", "blurred_size", "blurred_health",
+                 "constant")
+
+GAP_SCALE = 10.0  # metres
+TRAVEL_SCALE = 25.0  # seconds
+BLUR_SIGMA = 15.0  # metres
+_GAP_CUTOFF = 60.0  # metres: beyond this exp(-gap/10) is ~0 and the gap is not computed
+
+
+@dataclass(frozen=True)
+class TaskFeatures:
+    """A named feature matrix: row i describes task `tasks[i]` (a building index)."""
+
+    names: tuple[str, ...]
+    values: np.ndarray  # (n_tasks, n_features)
+    tasks: np.ndarray  # (n_tasks,) building indices
+
+    def column(self, name: str) -> np.ndarray:
+        return self.values[:, self.names.index(name)]
+
+
+@dataclass(frozen=True)
+class WorldGeometry:
+    """What the features need of a world that never changes."""
+
+    relative_size: np.ndarray  # (B,) area / mean area
+    gap: np.ndarray  # (B, B) wall-to-wall metres, inf on the diagonal and beyond the cutoff
+    blur: np.ndarray  # (B, B) Gaussian weights between centroids, zero diagonal
+    size_density_scale: float
+    health_density_scale: float
+
+
+def world_geometry(world: World) -> WorldGeometry:
+    areas = np.array([b.area for b in world.buildings])
+    relative_size = areas / areas.mean()
+    centroids = np.array([b.centroid for b in world.buildings])
+    radii = np.array([np.sqrt(((b.polygon - c) ** 2).sum(axis=1)).max()
+                      for b, c in zip(world.buildings, centroids, strict=True)])
+    n = len(areas)
+    gap = np.full((n, n), np.inf)
+    tree = cKDTree(centroids)
+    for i, j in tree.query_pairs(_GAP_CUTOFF + 2 * radii.max()):
+        if np.hypot(*(centroids[i] - centroids[j])) - radii[i] - radii[j] > _GAP_CUTOFF:
+            continue
+        a, b = world.buildings[i].polygon, world.buildings[j].polygon
+        d = min(geometry.boundary_distance(a, b).min(), geometry.boundary_distance(b, a).min())
+        gap[i, j] = gap[j, i] = d
+    d2 = ((centroids[:, None, :] - centroids[None, :, :]) ** 2).sum(axis=2)
+    blur = np.exp(-d2 / (2 * BLUR_SIGMA**2))
+    np.fill_diagonal(blur, 0.0)
+    size_density = blur @ relative_size
+    health_density = blur.sum(axis=1)
+    return WorldGeometry(relative_size, gap, blur, max(float(size_density.max()), 1e-9),
+                         max(float(health_density.max()), 1e-9))
+
+
+def task_features(geo: WorldGeometry, tasks: np.ndarray, burning: np.ndarray, health: np.ndarray,
+                  travel_time: np.ndarray) -> TaskFeatures:
+    """Features of `tasks` (building indices).
+
+    burning, health: (B,) per building; travel_time: (n_agents, n_tasks) seconds.
+    """
+    n = len(tasks)
+    values = np.empty((n, len(FEATURE_NAMES)))
+    values[:, 0] = burning[tasks]
+    values[:, 1] = geo.relative_size[tasks]
+    values[:, 2] = health[tasks]
+    if n > 1:
+        values[:, 3] = np.exp(-geo.gap[np.ix_(tasks, tasks)].min(axis=1) / GAP_SCALE)
+    else:
+        values[:, 3] = 0.0
+    if travel_time.shape[0]:
+        values[:, 4] = np.exp(-travel_time.min(axis=0) / TRAVEL_SCALE)
+    else:
+        values[:, 4] = 0.0
+    blur = geo.blur[np.ix_(tasks, tasks)]
+    values[:, 5] = blur @ geo.relative_size[tasks] / geo.size_density_scale
+    values[:, 6] = blur @ health[tasks] / geo.health_density_scale
+    values[:, 7] = 1.0
+    return TaskFeatures(FEATURE_NAMES, values, tasks)

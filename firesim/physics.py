@@ -1,0 +1,56 @@
+"""Responders as pymunk bodies: dynamic circles under velocity control among static buildings."""
+
+from __future__ import annotations
+
+import numpy as np
+import pymunk
+from pymunk.autogeometry import convex_decomposition
+
+from firesim import geometry
+from firesim.world import World
+
+_AGENT, _WALL = 1, 2
+
+
+class ResponderPhysics:
+    def __init__(self, world: World, starts: np.ndarray, radius: float) -> None:
+        self.space = pymunk.Space()
+        self.space.iterations = 10
+        static = self.space.static_body
+        for building in world.buildings:
+            for piece in _convex_pieces(building.polygon):
+                shape = pymunk.Poly(static, [tuple(p) for p in piece])
+                shape.collision_type = _WALL
+                shape.friction = 0.0
+                self.space.add(shape)
+        w, h = world.size
+        corners = [(0, 0), (w, 0), (w, h), (0, h)]
+        for a, b in zip(corners, corners[1:] + corners[:1], strict=True):
+            wall = pymunk.Segment(static, a, b, 0.5)
+            wall.friction = 0.0
+            self.space.add(wall)
+        self.bodies: list[pymunk.Body] = []
+        for start in starts:
+            body = pymunk.Body(1.0, pymunk.moment_for_circle(1.0, 0, radius))
+            body.position = (float(start[0]), float(start[1]))
+            shape = pymunk.Circle(body, radius)
+            shape.friction = 0.0
+            shape.collision_type = _AGENT
+            self.space.add(body, shape)
+            self.bodies.append(body)
+
+    def positions(self) -> np.ndarray:
+        return np.array([tuple(b.position) for b in self.bodies], dtype=np.float64).reshape(-1, 2)
+
+    def step(self, velocities: np.ndarray, dt: float) -> None:
+        for body, (vx, vy) in zip(self.bodies, velocities.tolist(), strict=True):
+            body.velocity = (vx, vy)
+            body.angular_velocity = 0.0
+        self.space.step(dt)
+
+
+def _convex_pieces(polygon: np.ndarray) -> list[np.ndarray]:
+    if geometry.is_convex(polygon):
+        return [polygon]
+    ring = [tuple(p) for p in polygon] + [tuple(polygon[0])]
+    return [np.array(piece) for piece in convex_decomposition(ring, 0.1)]

@@ -1,0 +1,238 @@
+"""The world: building footprints in metres (y up), responders' start positions, first fires.
+
+Worlds are generated (towns of a few blocks of closely spaced buildings with wider streets
+between the blocks) or loaded from the YAML form of DESIGN §3.3.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from firesim import geometry
+from learner.inputs import Fields, InputError, atomic_write_text, finite_number, positive_number, read_yaml
+
+WORLD_VERSION = 1
+
+
+@dataclass(frozen=True)
+class Building:
+    id: str
+    polygon: np.ndarray  # (k, 2) vertices in metres, counter-clockwise
+
+    @property
+    def area(self) -> float:
+        return geometry.area(self.polygon)
+
+    @property
+    def centroid(self) -> np.ndarray:
+        return geometry.centroid(self.polygon)
+
+
+@dataclass(frozen=True)
+class World:
+    size: tuple[float, float]  # (width, height) in metres
+    buildings: tuple[Building, ...]
+    agent_starts: np.ndarray | None = None  # (n, 2) metres; None: placed at the station
+    station: tuple[float, float] | None = None  # where responders gather; None: bottom edge, middle
+    fires: tuple[str, ...] = field(default=())  # ids of buildings burning at the start
+
+    @property
+    def n_buildings(self) -> int:
+        return len(self.buildings)
+
+    def building_index(self) -> dict[str, int]:
+        return {b.id: i for i, b in enumerate(self.buildings)}
+
+    def station_point(self) -> np.ndarray:
+        if self.station is not None:
+            return np.asarray(self.station, dtype=float)
+        return np.array([self.size[0] / 2.0, 4.0])
+
+
+# ------------------------------------------------------------------ generation
+
+
+@dataclass(frozen=True)
+class TownLayout:
+    """How generated towns look. Lengths in metres."""
+
+    side_per_18_buildings: float = 200.0  # the world's side for 18 buildings; grows with sqrt(count)
+    street_width: float = 20.0  # between blocks: wide enough that fire seldom jumps it
+    min_gap: float = 2.0  # between buildings inside a block: narrow enough for fire to jump
+    min_side: float = 4.0
+    max_side: float = 20.0
+    buildings_per_block: float = 4.5  # on average
+    initial_fires: int = 2
+
+
+def generate_world(n_buildings: int, rng: np.random.Generator, layout: TownLayout = TownLayout()) -> World:
+    """A town of `n_buildings` rectangles grouped in blocks, seeded by `rng`."""
+    if n_buildings < 1:
+        raise ValueError("a world needs at least one building")
+    scale = math.sqrt(max(n_buildings, 18) / 18.0)
+    side = layout.side_per_18_buildings * scale
+    per_side = max(3, round(3 * scale))
+    pitch = side / per_side
+    block_side = pitch - layout.street_width
+    slots = per_side * per_side
+    n_blocks = int(np.clip(round(n_buildings / layout.buildings_per_block), 1, slots))
+    chosen = rng.choice(slots, size=n_blocks, replace=False)
+    counts = 1 + rng.multinomial(n_buildings - n_blocks, np.full(n_blocks, 1.0 / n_blocks))
+
+    rects: list[np.ndarray] = []  # (x0, y0, x1, y1)
+    for slot, count in zip(chosen, counts, strict=True):
+        bx = (slot % per_side) * pitch + layout.street_width / 2
+        by = (slot // per_side) * pitch + layout.street_width / 2
+        rects.extend(_fill_block(bx, by, block_side, int(count), rng, layout))
+    buildings = tuple(
+        Building(f"b{i}", geometry.rectangle(((r[0] + r[2]) / 2, (r[1] + r[3]) / 2), (r[2] - r[0], r[3] - r[1])))
+        for i, r in enumerate(rects)
+    )
+    fires = tuple(buildings[i].id for i in rng.choice(len(buildings), size=min(layout.initial_fires,
+                                                                                len(buildings)), replace=False))
+    return World(size=(side, side), buildings=buildings, fires=fires)
+
+
+def _fill_block(x0: float, y0: float, side: float, count: int, rng: np.random.Generator,
+                layout: TownLayout) -> list[np.ndarray]:
+    """Place `count` non-overlapping rectangles (at least min_gap apart) in a square block."""
+    placed: list[np.ndarray] = []
+    max_side = layout.max_side
+    attempts = 0
+    while len(placed) < count:
+        attempts += 1
+        if attempts % 200 == 0:  # crowded block: make the remaining buildings smaller
+            max_side = max(layout.min_side, max_side * 0.8)
+        w, h = rng.uniform(layout.min_side, max_side, size=2)
+        x = rng.uniform(x0, x0 + side - w)
+        y = rng.uniform(y0, y0 + side - h)
+        rect = np.array([x, y, x + w, y + h])
+        gap = layout.min_gap
+        if all(rect[0] >= o[2] + gap or rect[2] <= o[0] - gap or rect[1] >= o[3] + gap or rect[3] <= o[1] - gap
+               for o in placed):
+            placed.append(rect)
+    return placed
+
+
+# ------------------------------------------------------------------ files
+
+
+def world_to_dict(world: World) -> dict:
+    doc: dict = {
+        "version": WORLD_VERSION,
+        "size": [float(world.size[0]), float(world.size[1])],
+        "buildings": [{"id": b.id, "polygon": np.round(b.polygon, 3).tolist()} for b in world.buildings],
+    }
+    if world.agent_starts is not None:
+        doc["agents"] = np.round(world.agent_starts, 3).tolist()
+    if world.station is not None:
+        doc["station"] = [float(v) for v in world.station]
+    if world.fires:
+        doc["fires"] = list(world.fires)
+    return doc
+
+
+def save_world(world: World, path: str | Path) -> None:
+    atomic_write_text(path, yaml.safe_dump(world_to_dict(world), sort_keys=False, default_flow_style=None))
+
+
+def load_world(path: str | Path) -> World:
+    """Load a world file (the YAML form of DESIGN §3.3), validating every field."""
+    return world_from_dict(read_yaml(path), path)
+
+
+def _point(value) -> np.ndarray:
+    point = np.array([finite_number(v) for v in value], dtype=float)
+    if point.shape != (2,):
+        raise ValueError("not a point")
+    return point
+
+
+def world_from_dict(doc, path: str | Path) -> World:
+    top = Fields(doc, path)
+    version = top.get("version", int, f"version {WORLD_VERSION}")
+    if version != WORLD_VERSION:
+        raise top.error("version", f"expected {WORLD_VERSION}, got {version}")
+    width, height = top.get("size", lambda v: [positive_number(x) for x in _pair(v)],
+                            "[width, height] in metres, both positive")
+    raw = top.get("buildings", _list, "a list of buildings")
+    if not raw:
+        raise top.error("buildings", "expected at least one building, got an empty list")
+    buildings, seen = [], set()
+    for i, entry in enumerate(raw):
+        item = Fields(entry, path, top.child("buildings", i))
+        bid = item.get("id", _identifier, "an id (string or integer)")
+        if bid in seen:
+            raise item.error("id", f"expected a unique id, {bid!r} is used twice")
+        seen.add(bid)
+        if item.has("polygon"):
+            polygon = item.get("polygon", _polygon, "a list of at least 3 [x, y] vertices")
+        else:
+            center = item.get("center", _point, "[x, y] (or give a polygon)")
+            size = item.get("size", lambda v: np.array([positive_number(x) for x in _pair(v)]),
+                            "[width, height], both positive")
+            polygon = geometry.rectangle(center, size)
+        if geometry.area(polygon) < 1e-6:
+            raise item.error("polygon", "expected a polygon with non-zero area")
+        if (polygon < 0).any() or (polygon[:, 0] > width).any() or (polygon[:, 1] > height).any():
+            raise item.error("polygon", f"expected vertices inside the world [0, {width:g}] x [0, {height:g}]")
+        buildings.append(Building(bid, geometry.counter_clockwise(polygon)))
+    agents = None
+    if top.has("agents"):
+        agents = top.get("agents", lambda v: np.array([_point(p) for p in _list(v)]), "a list of [x, y] points")
+        if len(agents) == 0:
+            raise top.error("agents", "expected at least one start position, or leave the field out")
+        if (agents < 0).any() or (agents[:, 0] > width).any() or (agents[:, 1] > height).any():
+            raise top.error("agents", "expected start positions inside the world")
+    station = None
+    if top.has("station"):
+        station = tuple(top.get("station", _point, "[x, y] inside the world"))
+    fires = tuple(top.get("fires", lambda v: [_identifier(x) for x in _list(v)], "a list of building ids", []))
+    unknown = [f for f in fires if f not in seen]
+    if unknown:
+        raise top.error("fires", f"expected ids of buildings, {unknown[0]!r} is not one")
+    return World(size=(width, height), buildings=tuple(buildings), agent_starts=agents, station=station,
+                 fires=fires)
+
+
+def _list(value) -> list:
+    if not isinstance(value, list):
+        raise TypeError("not a list")
+    return value
+
+
+def _pair(value) -> list:
+    if not isinstance(value, list) or len(value) != 2:
+        raise ValueError("not a pair")
+    return value
+
+
+def _identifier(value) -> str:
+    if isinstance(value, bool) or not isinstance(value, (str, int)):
+        raise TypeError("not an id")
+    return str(value)
+
+
+def _polygon(value) -> np.ndarray:
+    points = np.array([_point(p) for p in _list(value)])
+    if len(points) >= 2 and np.allclose(points[0], points[-1]):
+        points = points[:-1]  # a closed ring, as GeoJSON writes it
+    if len(points) < 3:
+        raise ValueError("fewer than 3 vertices")
+    return points
+
+
+def load_world_or_generate(spec: str, n_buildings: int, rng: np.random.Generator) -> World:
+    """`random` generates a town; anything else is a world file."""
+    if spec == "random":
+        return generate_world(n_buildings, rng)
+    return load_world(spec)
+
+
+__all__ = ["Building", "World", "TownLayout", "generate_world", "load_world", "save_world",
+           "world_from_dict", "world_to_dict", "load_world_or_generate", "InputError"]

@@ -1,0 +1,11 @@
+"""Market-based task allocation: sequential single-item auctions and an optimal baseline.
+
+The market knows nothing of any domain: it sees a profit matrix (agents x tasks) and
+returns who does what. A profit of -inf marks a pair that must never be awarded.
+"""
+
+from market.assignment import Assignment
+from market.auction import sequential_auction
+from market.optimal import optimal_assignment
+
+__all__ = ["Assignment", "sequential_auction", "optimal_assignment"]

@@ -1,0 +1,5 @@
+import sys
+
+from strategy_game.cli import main
+
+sys.exit(main())

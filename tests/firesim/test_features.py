@@ -1,0 +1,45 @@
+import numpy as np
+
+from firesim.features import FEATURE_NAMES, task_features, world_geometry
+from firesim.simulation import SimConfig, make_simulation
+from firesim.world import World
+
+from .conftest import box
+
+
+def test_the_papers_eight_features_in_range():
+    sim = make_simulation(0, SimConfig())
+    for _ in range(60):
+        sim.step()
+    features = sim.features
+    assert features.names == FEATURE_NAMES and len(FEATURE_NAMES) == 8
+    assert features.values.shape == (len(sim.tasks), 8)
+    assert np.isfinite(features.values).all()
+    assert set(np.unique(features.column("fire"))) <= {0.0, 1.0}
+    for name in ("health", "closest_task", "closest_agent"):
+        assert ((features.column(name) >= 0) & (features.column(name) <= 1)).all()
+    assert (features.column("constant") == 1).all()
+    np.testing.assert_array_equal(features.column("fire"), sim.burning[features.tasks])
+
+
+def test_cluster_features_tell_a_block_from_an_isolated_house():
+    block = [box(f"b{i}", 20 + 13 * (i % 3), 20 + 13 * (i // 3), 10, 10) for i in range(6)]
+    world = World(size=(200.0, 200.0), buildings=(*block, box("alone", 160, 160, 10, 10)))
+    geo = world_geometry(world)
+    tasks = np.arange(7)
+    features = task_features(geo, tasks, np.zeros(7, bool), np.ones(7), np.full((1, 7), 10.0))
+    alone, inside = features.values[6], features.values[1]
+    for name in ("closest_task", "blurred_size", "blurred_health"):
+        i = FEATURE_NAMES.index(name)
+        assert inside[i] > 0.5 and alone[i] < 0.05
+    assert features.column("size") == __import__("pytest").approx(np.ones(7))
+
+
+def test_features_only_count_remaining_tasks():
+    world = World(size=(100.0, 100.0), buildings=(box("a", 20, 50, 10, 10), box("b", 33, 50, 10, 10),
+                                                  box("c", 80, 50, 10, 10)))
+    geo = world_geometry(world)
+    both = task_features(geo, np.array([0, 1, 2]), np.zeros(3, bool), np.ones(3), np.zeros((1, 3)))
+    alone = task_features(geo, np.array([0, 2]), np.zeros(3, bool), np.ones(3), np.zeros((1, 2)))
+    assert both.column("closest_task")[0] > 0.7  # b stands 3 m away
+    assert alone.column("closest_task")[0] < 0.01  # b is gone: the nearest task is c

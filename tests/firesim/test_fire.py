@@ -1,0 +1,147 @@
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from firesim import fire as firemodel
+from firesim.calibration import calibration_world, cluster_vs_isolated
+from firesim.grid import rasterise
+from firesim.world import World
+
+from .conftest import box
+
+PARAMS = firemodel.FireParams()
+
+
+def fire_grid_of(world: World, params=PARAMS):
+    grid = rasterise(world, 2.0, agent_radius=0.6, reach=3.0)
+    return grid, firemodel.build_fire_grid(grid, params)
+
+
+def test_every_building_owns_cells_grouped_in_order(two_houses_world):
+    _, fg = fire_grid_of(two_houses_world)
+    assert fg.cell_count.tolist() == [25, 25]  # 10 m x 10 m on 2 m cells
+    assert (np.diff(fg.building_of_cell) >= 0).all()
+    assert fg.first_cell.tolist() == [0, 25]
+
+
+def test_a_building_smaller_than_a_cell_still_burns():
+    world = World(size=(50.0, 50.0), buildings=(box("shed", 25.3, 25.3, 0.8, 0.8),))
+    _, fg = fire_grid_of(world)
+    assert fg.cell_count.tolist() == [1]
+
+
+def test_fire_step_is_pure_and_synchronous(two_houses_world):
+    _, fg = fire_grid_of(two_houses_world)
+    state = firemodel.initial_state(fg, np.array([0]), PARAMS)
+    before = (state.fuel.copy(), state.intensity.copy())
+    a = firemodel.fire_step(state, fg, PARAMS, np.random.default_rng(1))
+    b = firemodel.fire_step(state, fg, PARAMS, np.random.default_rng(1))
+    np.testing.assert_array_equal(state.fuel, before[0])
+    np.testing.assert_array_equal(state.intensity, before[1])
+    np.testing.assert_array_equal(a.intensity, b.intensity)
+    # Only neighbours of the one burning cell can ignite in one step: no scan-order cascade.
+    burning_now = np.flatnonzero(a.intensity > 0)
+    centres = rasterise(two_houses_world, 2.0, 0.6, 3.0).centres(fg.cell_index)
+    origin = centres[fg.first_cell[0]]
+    assert (np.hypot(*(centres[burning_now] - origin).T) <= PARAMS.kernel_radius + 1e-9).all()
+
+
+def test_intensity_grows_while_burning_and_consumes_fuel(two_houses_world):
+    _, fg = fire_grid_of(two_houses_world)
+    quiet = replace(PARAMS, ignition=0.0)
+    state = firemodel.initial_state(fg, np.array([0]), quiet)
+    cell = fg.first_cell[0]
+    rng = np.random.default_rng(0)
+    for _tick in range(10):
+        state = firemodel.fire_step(state, fg, quiet, rng)
+    assert state.intensity[cell] == pytest.approx(PARAMS.ignition_intensity + 10 * PARAMS.growth)
+    assert state.fuel[cell] < 1.0
+    assert (state.intensity > 0).sum() == 1  # ignition off: nothing else caught
+
+
+def test_a_cell_burns_out_when_its_fuel_is_gone(two_houses_world):
+    _, fg = fire_grid_of(two_houses_world)
+    quiet = replace(PARAMS, ignition=0.0)
+    state = firemodel.initial_state(fg, np.array([0]), quiet)
+    rng = np.random.default_rng(0)
+    for _ in range(400):
+        state = firemodel.fire_step(state, fg, quiet, rng)
+    cell = fg.first_cell[0]
+    assert state.fuel[cell] == 0.0 and state.intensity[cell] == 0.0
+
+
+def test_suppression_puts_fire_out_and_several_responders_add_up(two_houses_world):
+    _, fg = fire_grid_of(two_houses_world)
+    quiet = replace(PARAMS, ignition=0.0)
+
+    def ticks_to_extinguish(crews: int) -> int:
+        state = firemodel.initial_state(fg, np.array([0]), quiet)
+        state = replace(state, intensity=np.where(fg.building_of_cell == 0, 1.0, 0.0))
+        suppression = np.where(fg.building_of_cell == 0, crews * quiet.suppression, 0.0)
+        rng = np.random.default_rng(0)
+        for tick in range(1, 1000):
+            state = firemodel.fire_step(state, fg, quiet, rng, suppression)
+            if not (state.intensity > 0).any():
+                return tick
+        return 10**6
+
+    one, two = ticks_to_extinguish(1), ticks_to_extinguish(2)
+    # net rate: one crew -(0.07 - 0.04) per s from intensity 1; two crews much faster
+    assert one == pytest.approx(1.0 / (quiet.suppression - quiet.growth), abs=2)
+    assert two < one / 3
+
+
+def ignition_probability(gap: float, trials: int = 40, ticks: int = 150) -> float:
+    """How often a house catches fire from a fully burning neighbour `gap` metres away."""
+    world = World(size=(120.0, 60.0), buildings=(box("a", 30, 30, 10, 10), box("b", 40 + gap, 30, 10, 10)))
+    _, fg = fire_grid_of(world)
+    caught = 0
+    for trial in range(trials):
+        rng = np.random.default_rng(trial)
+        state = firemodel.initial_state(fg, np.array([]), PARAMS)
+        state = replace(state, intensity=np.where(fg.building_of_cell == 0, 0.5, 0.0))
+        for _ in range(ticks):
+            state = firemodel.fire_step(state, fg, PARAMS, rng)
+            if (state.intensity[fg.building_of_cell == 1] > 0).any():
+                caught += 1
+                break
+    return caught / trials
+
+
+def test_fire_jumps_a_narrow_gap_and_rarely_a_wide_street():
+    assert ignition_probability(3.0) > 0.8
+    assert ignition_probability(20.0) < 0.05
+
+
+def test_aftershocks_strike_the_same_places_whatever_the_state(two_houses_world):
+    _, fg = fire_grid_of(two_houses_world)
+    frequent = replace(PARAMS, aftershock_rate=0.5)
+    intact = firemodel.initial_state(fg, np.array([]), frequent)
+    burnt = replace(intact, fuel=np.where(fg.building_of_cell == 0, 0.0, 1.0))
+    rng_a, rng_b = np.random.default_rng(5), np.random.default_rng(5)
+    struck_a, struck_b = [], []
+    for _ in range(50):
+        _, a = firemodel.aftershocks(intact, fg, frequent, rng_a)
+        _, b = firemodel.aftershocks(burnt, fg, frequent, rng_b)
+        struck_a.append(a.tolist())
+        struck_b.append(b.tolist())
+    assert sum(map(len, struck_a)) > 10
+    # the burnt house takes no fire; every other strike is identical
+    assert [[x for x in s if x != 0] for s in struck_a] == struck_b
+
+
+def test_a_fire_next_to_a_cluster_costs_far_more_than_an_isolated_one():
+    ratio = cluster_vs_isolated(seeds=4)
+    assert ratio.ratio >= 2.0
+    world = calibration_world()
+    assert ratio.isolated_damage <= world.buildings[-1].area + 1e-6
+
+
+def test_health_is_mean_fuel(two_houses_world):
+    _, fg = fire_grid_of(two_houses_world)
+    state = firemodel.initial_state(fg, np.array([]), PARAMS)
+    fuel = state.fuel.copy()
+    fuel[fg.building_of_cell == 1] = 0.5
+    health = firemodel.building_health(replace(state, fuel=fuel), fg)
+    np.testing.assert_allclose(health, [1.0, 0.5])

@@ -1,0 +1,41 @@
+from firesim import recording
+from firesim.simulation import SimConfig, make_simulation
+
+
+def entity_ticks(path):
+    from rerun.chunk import RrdReader
+
+    ticks, static = {}, set()
+    for chunk in RrdReader(str(path)).stream():
+        entity = str(chunk.entity_path)
+        seen = ticks.setdefault(entity, set())
+        if chunk.is_static:
+            static.add(entity)
+            continue
+        batch = chunk.to_record_batch()
+        if "tick" in batch.schema.names:
+            seen.update(v for v in batch.column("tick").to_pylist() if v is not None)
+    return ticks, static
+
+
+def test_an_episode_recording_holds_the_world_metrics_and_events(tmp_path):
+    path = tmp_path / "episode.rrd"
+    sim = make_simulation(0, SimConfig())
+    stream = recording.open_recording(path, recording.run_blueprint("default"))
+    recorder = recording.EpisodeRecorder(stream, "default", sim)
+    for _ in range(60):
+        sim.step()
+        recorder.log_tick(sim)
+    recording.close(stream)
+
+    ticks, static = entity_ticks(path)
+    for part in ("world/buildings", "world/fire", "world/agents", "world/assignments",
+                 "metrics/value_remaining", "metrics/burning_buildings", "events"):
+        assert any(e.endswith(f"default/{part}") for e in ticks), part
+    agents = next(n for e, n in ticks.items() if e.endswith("default/world/agents"))
+    assert len(agents) == 61 and min(agents) == 0 and max(agents) == 60  # initial state + every tick
+    value = next(n for e, n in ticks.items() if e.endswith("value_remaining"))
+    assert len(value) == 61
+    # geometry is static; agents are never logged as static (it would hide their later positions)
+    assert any(e.endswith("default/world/buildings") for e in static)
+    assert not any(e.endswith("default/world/agents") for e in static)

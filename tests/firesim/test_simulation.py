@@ -1,0 +1,98 @@
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from firesim import geometry
+from firesim.simulation import NO_TARGET, SimConfig, Simulation, make_simulation, run_episode
+from firesim.world import World
+
+from .conftest import box
+
+
+def sim_in(world: World, n_agents: int = 1, seed: int = 0, **config) -> Simulation:
+    cfg = replace(SimConfig(), n_agents=n_agents, **config)
+    return Simulation(world, cfg, np.random.default_rng(seed), np.random.default_rng(seed + 1))
+
+
+def test_same_seed_same_episode_and_different_seeds_differ():
+    config = SimConfig()
+    a, b, c = (make_simulation(s, config) for s in (4, 4, 5))
+    trajectory = {id(a): [], id(b): [], id(c): []}
+    for _ in range(200):
+        for sim in (a, b, c):
+            sim.step()
+            trajectory[id(sim)].append(sim.positions.copy())
+    np.testing.assert_array_equal(np.array(trajectory[id(a)]), np.array(trajectory[id(b)]))
+    np.testing.assert_array_equal(a.fire_state.fuel, b.fire_state.fuel)
+    assert a.value_remaining == b.value_remaining
+    assert a.value_remaining != c.value_remaining
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_no_agent_ever_ends_a_step_inside_a_building(seed):
+    sim = make_simulation(seed, replace(SimConfig(), n_agents=6))
+    radius = sim.config.agent_radius
+    for _ in range(250):
+        sim.step()
+        for building in sim.world.buildings:
+            assert not geometry.contains(building.polygon, sim.positions).any()
+            clearance = geometry.boundary_distance(building.polygon, sim.positions)
+            assert (clearance > 0.5 * radius).all(), f"agent {np.argmin(clearance)} is in a wall"
+        assert ((sim.positions >= 0) & (sim.positions <= sim.world.size[0])).all()
+
+
+def test_travel_time_priced_by_the_market_is_the_time_the_body_needs():
+    # A wall between the start and the goal makes the path geodesic, not straight.
+    world = World(size=(100.0, 100.0), buildings=(box("goal", 50, 85, 10, 6), box("wall", 50, 50, 60, 4)),
+                  agent_starts=np.array([[50.0, 15.0]]))
+    sim = sim_in(world)
+    goal = 0
+    cell = sim.grid.flat_index(sim.positions)
+    priced = sim.navigation.travel_distance(np.array([goal]), cell)[0, 0] / sim.config.agent_speed
+    straight = (85 - 3 - 3 - 15) / sim.config.agent_speed
+    assert priced > straight * 1.3  # it must go round the wall
+    for tick in range(1, 200):  # noqa: B007 - the tick of arrival is read after the loop
+        sim.step(targets=np.array([goal]))
+        if sim.working[0]:
+            break
+    assert tick == pytest.approx(priced, rel=0.15, abs=2)
+
+
+def test_agents_collide_with_each_other():
+    world = World(size=(60.0, 60.0), buildings=(box("goal", 30, 50, 6, 6),), agent_starts=np.array([[30.0, 5.0],
+                                                                                                     [30.5, 8.0]]))
+    sim = sim_in(world, n_agents=2)
+    for _ in range(30):
+        sim.step(targets=np.array([0, 0]))
+        gap = np.hypot(*(sim.positions[0] - sim.positions[1]))
+        assert gap > 2 * sim.config.agent_radius * 0.9
+
+
+def test_default_policy_sends_each_agent_to_the_nearest_fire(two_houses_world):
+    world = replace(two_houses_world, fires=("west", "east"), agent_starts=np.array([[70.0, 50.0], [35.0, 50.0]]))
+    sim = sim_in(world, n_agents=2)
+    targets = sim.allocate()
+    assert targets.tolist() == [1, 0]  # agent 0 near east, agent 1 near west
+
+
+def test_a_fire_beats_any_intact_building_for_the_default(two_houses_world):
+    world = replace(two_houses_world, fires=("east",), agent_starts=np.array([[22.0, 40.0]]))
+    sim = sim_in(world)
+    assert sim.allocate().tolist() == [1]  # the far fire, not the intact house next door
+
+
+def test_responders_at_a_burning_building_save_it(two_houses_world):
+    world = replace(two_houses_world, fires=("west",), agent_starts=np.array([[20.0, 40.0]]))
+    attended, left_alone = sim_in(world, seed=3), sim_in(world, seed=3)
+    for _ in range(300):
+        attended.step()
+        left_alone.step(targets=np.array([NO_TARGET]))
+    assert attended.health[0] > left_alone.health[0] + 0.3
+    assert not attended.burning[0]
+
+
+def test_value_remaining_is_a_fraction_and_episodes_end():
+    sim = make_simulation(0, SimConfig())
+    value = run_episode(sim, 100)
+    assert 0.0 <= value <= 1.0 and sim.tick == 100

@@ -1,0 +1,107 @@
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from firesim import geometry
+from firesim.world import TownLayout, generate_world, load_world, save_world
+from learner.inputs import InputError
+
+BAD = Path(__file__).resolve().parents[3] / "shared" / "acceptance" / "bad"
+
+
+def rect_bounds(polygon):
+    return polygon.min(axis=0), polygon.max(axis=0)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_generated_towns_are_blocks_of_separate_buildings(seed):
+    layout = TownLayout()
+    world = generate_world(18, np.random.default_rng(seed), layout)
+    assert world.n_buildings == 18 and world.size == (200.0, 200.0)
+    boxes = [rect_bounds(b.polygon) for b in world.buildings]
+    for lo, hi in boxes:
+        assert (lo >= 0).all() and (hi <= 200).all()
+        assert (hi - lo >= layout.min_side - 1e-9).all() and (hi - lo <= layout.max_side + 1e-9).all()
+    gaps = []
+    for i, (lo_a, hi_a) in enumerate(boxes):
+        nearest = np.inf
+        for j, (lo_b, hi_b) in enumerate(boxes):
+            if i != j:
+                separation = np.maximum(np.maximum(lo_b - hi_a, lo_a - hi_b), 0.0)
+                assert separation.max() >= layout.min_gap - 1e-9, "buildings overlap or touch"
+                nearest = min(nearest, float(np.hypot(*separation)))
+        gaps.append(nearest)
+    # grouped: most buildings have a neighbour close enough for fire to jump
+    assert np.mean(np.array(gaps) < 10.0) > 0.5
+    assert len(world.fires) == layout.initial_fires
+
+
+def test_generation_is_seeded():
+    a = generate_world(18, np.random.default_rng(3))
+    b = generate_world(18, np.random.default_rng(3))
+    c = generate_world(18, np.random.default_rng(4))
+    assert all(np.array_equal(x.polygon, y.polygon) for x, y in zip(a.buildings, b.buildings, strict=True))
+    assert not all(np.array_equal(x.polygon, y.polygon) for x, y in zip(a.buildings, c.buildings, strict=True))
+
+
+def test_large_towns_grow_the_world():
+    world = generate_world(1000, np.random.default_rng(0))
+    assert world.n_buildings == 1000 and world.size[0] > 1000
+
+
+def test_world_files_round_trip(tmp_path):
+    world = generate_world(18, np.random.default_rng(0))
+    path = tmp_path / "town.yaml"
+    save_world(world, path)
+    again = load_world(path)
+    assert [b.id for b in again.buildings] == [b.id for b in world.buildings]
+    for a, b in zip(world.buildings, again.buildings, strict=True):
+        np.testing.assert_allclose(a.polygon, b.polygon, atol=1e-3)
+    assert again.fires == world.fires
+
+
+def test_rectangles_may_be_given_by_centre_and_size(tmp_path):
+    path = tmp_path / "w.yaml"
+    path.write_text(yaml.safe_dump({"version": 1, "size": [50, 50], "agents": [[1, 1], [2, 2]], "fires": ["h"],
+                                    "buildings": [{"id": "h", "center": [25, 25], "size": [10, 4]}]}))
+    world = load_world(path)
+    assert geometry.area(world.buildings[0].polygon) == pytest.approx(40.0)
+    assert world.agent_starts.shape == (2, 2) and world.fires == ("h",)
+
+
+@pytest.mark.parametrize("doc, field", [
+    ({"version": 1, "size": [50, 50], "buildings": [{"id": "a", "polygon": [[0, 0], [1, 1]]}]}, "polygon"),
+    ({"version": 1, "size": [50, 50], "buildings": [{"id": "a", "center": [10, 10], "size": [2, 2]},
+                                                     {"id": "a", "center": [30, 30], "size": [2, 2]}]}, "id"),
+    ({"version": 1, "size": [50, 50], "buildings": [{"id": "a", "center": [49, 49], "size": [5, 5]}]}, "polygon"),
+    ({"version": 1, "size": [50, 50], "fires": ["zz"], "buildings": [{"id": "a", "center": [9, 9], "size": [2, 2]}]},
+     "fires"),
+    ({"version": 2, "size": [50, 50], "buildings": []}, "version"),
+    ({"version": 1, "size": [50, "wide"], "buildings": []}, "size"),
+])
+def test_bad_worlds_name_the_file_and_field(tmp_path, doc, field):
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    with pytest.raises(InputError) as error:
+        load_world(path)
+    assert str(path) in str(error.value) and field in str(error.value)
+
+
+@pytest.mark.skipif(not BAD.exists(), reason="shared bad inputs not present")
+@pytest.mark.parametrize("name", ["world_negative_size.yaml", "world_no_buildings.yaml", "world_not_a_mapping.yaml",
+                                  "world_truncated.yaml"])
+def test_shared_bad_worlds_are_refused(name):
+    with pytest.raises(InputError) as error:
+        load_world(BAD / name)
+    assert name in str(error.value) and "\n" not in str(error.value)
+
+
+def test_binary_and_missing_files_are_refused(tmp_path):
+    binary = tmp_path / "w.yaml"
+    binary.write_bytes(b"\x00\x01\x02")
+    with pytest.raises(InputError, match="binary"):
+        load_world(binary)
+    with pytest.raises(InputError, match="no such file"):
+        load_world(tmp_path / "nope.yaml")
