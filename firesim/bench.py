@@ -60,7 +60,7 @@ def recording_cost(ticks: int = 500, seed: int = 0) -> float:
         for _ in range(ticks):
             sim.step()
             recorder.log_tick(sim)
-        recording.close(stream)
+        recording.close(stream, recorder)
         recorded = time.perf_counter() - start
     return 1e6 * max(recorded - plain, 0.0) / ticks
 

@@ -122,7 +122,7 @@ def command_run(args: argparse.Namespace) -> int:
         if stream is not None:
             from firesim import recording
 
-            recording.close(stream)
+            recording.close(stream, recorder)
     result = {"value_remaining": sim.value_remaining, "policy": policy.name, "seed": args.seed,
               "ticks": sim.tick, "agents": args.agents, "buildings": sim.world.n_buildings,
               "world": args.world}

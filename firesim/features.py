@@ -79,27 +79,48 @@ def world_geometry(world: World) -> WorldGeometry:
                          max(float(health_density.max()), 1e-9))
 
 
+class TaskFeaturizer:
+    """Computes task features tick after tick, keeping what only changes with the set of tasks.
+
+    The set of tasks shrinks only when a building burns out, so the parts that depend on it
+    alone (nearest other task, the blur among tasks, blurred size) are cached for it.
+    """
+
+    def __init__(self, geo: WorldGeometry) -> None:
+        self.geo = geo
+        self._key: bytes | None = None
+
+    def _prepare(self, tasks: np.ndarray) -> None:
+        geo, n = self.geo, len(tasks)
+        self._static = np.empty((n, 3))
+        self._static[:, 0] = geo.relative_size[tasks]
+        self._static[:, 1] = np.exp(-geo.gap[np.ix_(tasks, tasks)].min(axis=1) / GAP_SCALE) if n > 1 else 0.0
+        self._blur = geo.blur[np.ix_(tasks, tasks)]
+        self._static[:, 2] = self._blur @ geo.relative_size[tasks] / geo.size_density_scale
+        self._key = tasks.tobytes()
+
+    def __call__(self, tasks: np.ndarray, burning: np.ndarray, health: np.ndarray,
+                 travel_time: np.ndarray) -> TaskFeatures:
+        """Features of `tasks` (building indices).
+
+        burning, health: (B,) per building; travel_time: (n_agents, n_tasks) seconds.
+        """
+        if self._key != tasks.tobytes():
+            self._prepare(tasks)
+        task_health = health[tasks]
+        values = np.empty((len(tasks), len(FEATURE_NAMES)))
+        values[:, 0] = burning[tasks]
+        values[:, 1] = self._static[:, 0]
+        values[:, 2] = task_health
+        values[:, 3] = self._static[:, 1]
+        values[:, 4] = np.exp(travel_time.min(axis=0) * (-1.0 / TRAVEL_SCALE)) if travel_time.shape[0] else 0.0
+        values[:, 5] = self._static[:, 2]
+        values[:, 6] = self._blur @ task_health * (1.0 / self.geo.health_density_scale)
+        values[:, 7] = 1.0
+        return TaskFeatures(FEATURE_NAMES, values, tasks)
+
+
 def task_features(geo: WorldGeometry, tasks: np.ndarray, burning: np.ndarray, health: np.ndarray,
                   travel_time: np.ndarray) -> TaskFeatures:
-    """Features of `tasks` (building indices).
-
-    burning, health: (B,) per building; travel_time: (n_agents, n_tasks) seconds.
-    """
-    n = len(tasks)
-    values = np.empty((n, len(FEATURE_NAMES)))
-    values[:, 0] = burning[tasks]
-    values[:, 1] = geo.relative_size[tasks]
-    values[:, 2] = health[tasks]
-    if n > 1:
-        values[:, 3] = np.exp(-geo.gap[np.ix_(tasks, tasks)].min(axis=1) / GAP_SCALE)
-    else:
-        values[:, 3] = 0.0
-    if travel_time.shape[0]:
-        values[:, 4] = np.exp(-travel_time.min(axis=0) / TRAVEL_SCALE)
-    else:
-        values[:, 4] = 0.0
-    blur = geo.blur[np.ix_(tasks, tasks)]
-    values[:, 5] = blur @ geo.relative_size[tasks] / geo.size_density_scale
-    values[:, 6] = blur @ health[tasks] / geo.health_density_scale
-    values[:, 7] = 1.0
-    return TaskFeatures(FEATURE_NAMES, values, tasks)
+    """Features of `tasks` in one call (no caching across ticks)."""
+    return TaskFeaturizer(geo)(tasks, burning, health, travel_time)

@@ -50,7 +50,6 @@ class NavigationFields:
         # Row k holds building k's field once computed; fancy indexing over rows keeps
         # per-tick look-ups vectorised over agents.
         self._fields = np.full((len(grid.reach), rows * cols), np.inf, dtype=np.float32)
-        self._next = np.zeros((len(grid.reach), rows * cols), dtype=np.int32)  # next cell down the field
         self._computed = np.zeros(len(grid.reach), dtype=bool)
         self._centres = grid.centres(np.arange(rows * cols))
 
@@ -76,16 +75,7 @@ class NavigationFields:
                 field = dijkstra(self._graph, directed=False, indices=ring, min_only=True)
                 field[~self.grid.passable.ravel()] = np.inf
                 self._fields[building] = field
-                self._next[building] = self._downhill(self._fields[building])
             self._computed[building] = True
-
-    def _downhill(self, field: np.ndarray) -> np.ndarray:
-        """For every cell, the neighbour to step to next (the nearest passable cell if none leads on)."""
-        cost = np.where(self._moves, field[self._neighbour] + self._step_length, np.inf)
-        best = np.argmin(cost, axis=1)
-        nxt = self._neighbour[np.arange(len(field)), best]
-        stuck = ~np.isfinite(cost[np.arange(len(field)), best])
-        return np.where(stuck, self._nearest_passable, nxt).astype(np.int32)
 
     def distance(self, building: int) -> np.ndarray:
         """(n_cells,) float32 metres to the building's ring; inf where unreachable or blocked."""
@@ -111,4 +101,9 @@ class NavigationFields:
         """
         self.ensure(targets)
         arrived = self._fields[targets, cells] == 0.0
-        return self._centres[self._next[targets, cells]], arrived
+        neighbours = self._neighbour[cells]
+        cost = np.where(self._moves[cells], self._fields[targets[:, None], neighbours] + self._step_length, np.inf)
+        best = np.argmin(cost, axis=1)
+        rows = np.arange(len(cells))
+        nxt = np.where(np.isfinite(cost[rows, best]), neighbours[rows, best], self._nearest_passable[cells])
+        return self._centres[nxt], arrived

@@ -24,7 +24,16 @@ APPLICATION_ID = "firesim"
 STREET = (38, 42, 50)
 AGENT_COLOURS = np.array([(66, 165, 245), (171, 71, 188), (38, 198, 218), (255, 238, 88), (236, 64, 122),
                           (141, 110, 99), (120, 144, 156), (255, 255, 255)], dtype=np.uint8)
-_INTACT, _BURNING, _BURNT = (129, 199, 132), (255, 112, 67), (97, 97, 97)
+_INTACT, _BURNT, _BURNING = (129, 199, 132), (97, 97, 97), (255, 112, 67)
+
+
+def _packed(rgb: np.ndarray) -> np.ndarray:
+    """RGB rows as rerun's packed 0xRRGGBBAA, which it takes without conversion."""
+    rgb = np.asarray(rgb, dtype=np.uint32)
+    return (rgb[:, 0] << 24) | (rgb[:, 1] << 16) | (rgb[:, 2] << 8) | 0xFF
+
+
+_STATE_COLOURS = _packed(np.array([_INTACT, _BURNT, _BURNING]))  # indexed by 0 intact, 1 gone, 2 burning
 
 # Classes of the fire image: 0 street; 1..10 building cell by fuel left; 11..20 burning, by intensity.
 _FUEL_LEVELS, _FIRE_LEVELS = 10, 10
@@ -65,7 +74,7 @@ def run_blueprint(run: str) -> rrb.Blueprint:
             ),
             column_shares=[3, 2],
         ),
-        rrb.TimePanel(timeline="tick", play_state="following"),
+        rrb.TimePanel(state="collapsed", timeline="tick", play_state="following"),
         collapse_panels=True,
     )
 
@@ -82,51 +91,121 @@ def open_recording(path: str | Path | None, blueprint: rrb.Blueprint, spawn: boo
 
 
 class EpisodeRecorder:
-    """Logs one run of a simulation under `<run>/`; call `log_tick(sim)` after every step."""
+    """Logs one run of a simulation under `<run>/`; call `log_tick(sim)` after every step.
 
-    def __init__(self, stream: rr.RecordingStream, run: str, sim: Simulation) -> None:
-        self.stream, self.run = stream, run
+    Per-tick data is gathered and sent as columns every `batch` ticks (and by `flush`), which
+    costs a fraction of one `log` call per entity and tick. Call `flush()` before closing.
+    """
+
+    def __init__(self, stream: rr.RecordingStream, run: str, sim: Simulation, batch: int = 64) -> None:
+        self.stream, self.run, self.batch = stream, run, batch
         self.centroids = np.array([b.centroid for b in sim.world.buildings])
+        self.n_agents, self._dt = sim.config.n_agents, sim.config.dt
+        self._agent_colours = _packed(AGENT_COLOURS[np.arange(self.n_agents) % len(AGENT_COLOURS)])
+        self._building_state: np.ndarray | None = None
+        self._fire: np.ndarray | None = None
+        self._reset_buffers()
         self._log_static(sim)
-        self._log_state(sim)
+        self._gather(sim)
+
+    def _reset_buffers(self) -> None:
+        self._ticks: list[int] = []
+        self._positions: list[np.ndarray] = []
+        self._origins: list[np.ndarray] = []
+        self._vectors: list[np.ndarray] = []
+        self._arrow_colours: list[np.ndarray] = []
+        self._value: list[float] = []
+        self._burning: list[float] = []
+        self._building_ticks: list[int] = []
+        self._building_colours: list[np.ndarray] = []
+        self._fire_ticks: list[int] = []
+        self._fire_images: list[bytes] = []
+        self._event_ticks: list[int] = []
+        self._event_text: list[str] = []
+        self._event_level: list[str] = []
 
     def _log_static(self, sim: Simulation) -> None:
         log, run = self.stream.log, self.run
         width, height = sim.world.size
         log(f"{run}/world", rr.Transform3D(translation=[0.0, height, 0.0], mat3x3=np.diag([1.0, -1.0, 1.0])),
             static=True)
+        rows, cols = sim.grid.shape
         log(f"{run}/world/fire", rr.Transform3D(scale=sim.grid.cell), rr.AnnotationContext(_fire_palette()),
-            static=True)
+            rr.SegmentationImage.from_fields(format=rr.components.ImageFormat(width=cols, height=rows,
+                                                                               channel_datatype="U8"),
+                                             opacity=1.0, draw_order=-10.0), static=True)
         outlines = [np.vstack([b.polygon, b.polygon[:1]]) for b in sim.world.buildings]
         log(f"{run}/world/buildings", rr.LineStrips2D(outlines, radii=0.35, labels=[b.id for b in sim.world.buildings],
                                                       show_labels=False, draw_order=20.0), static=True)
         border = np.array([[0, 0], [width, 0], [width, height], [0, height], [0, 0]], dtype=float)
         log(f"{run}/world/border", rr.LineStrips2D([border], radii=0.5, colors=[(90, 90, 90)]), static=True)
+        labels = [f"a{i}" for i in range(self.n_agents)]
+        log(f"{run}/world/agents", rr.Points2D.from_fields(radii=sim.config.agent_radius * 1.5,
+                                                           colors=self._agent_colours, labels=labels,
+                                                           show_labels=True, draw_order=30.0), static=True)
+        log(f"{run}/world/assignments", rr.Arrows2D.from_fields(radii=0.3, draw_order=25.0), static=True)
         log(f"{run}/metrics/value_remaining", rr.SeriesLines(names=f"{run}: value remaining", widths=2.0),
             static=True)
         log(f"{run}/metrics/burning_buildings", rr.SeriesLines(names=f"{run}: burning buildings"), static=True)
 
-    def _time(self, sim: Simulation) -> None:
-        self.stream.set_time("tick", sequence=sim.tick)
-        self.stream.set_time("sim_time", duration=sim.tick * sim.config.dt)
-
-    def _log_state(self, sim: Simulation) -> None:
-        self._time(sim)
-        log, run = self.stream.log, self.run
-        colours = np.where(sim.burning[:, None], _BURNING, np.where(sim.health[:, None] > 0, _INTACT, _BURNT))
-        log(f"{run}/world/buildings", rr.LineStrips2D.from_fields(colors=colours.astype(np.uint8)))
-        log(f"{run}/world/fire", rr.SegmentationImage(self._fire_classes(sim), opacity=1.0, draw_order=-10.0))
-        n = sim.config.n_agents
-        log(f"{run}/world/agents", rr.Points2D(sim.positions, radii=sim.config.agent_radius * 1.5,
-                                               colors=AGENT_COLOURS[np.arange(n) % len(AGENT_COLOURS)],
-                                               labels=[f"a{i}" for i in range(n)], show_labels=True, draw_order=30.0))
+    def _gather(self, sim: Simulation) -> None:
+        """Buffer this tick's state; unchanged building colours and fire cells are not kept again."""
+        tick = sim.tick
+        self._ticks.append(tick)
+        self._positions.append(sim.positions.copy())
         assigned = np.flatnonzero(sim.targets != NO_TARGET)
-        vectors = self.centroids[sim.targets[assigned]] - sim.positions[assigned]
-        log(f"{run}/world/assignments", rr.Arrows2D(origins=sim.positions[assigned], vectors=vectors, radii=0.3,
-                                                    colors=AGENT_COLOURS[assigned % len(AGENT_COLOURS)],
-                                                    draw_order=25.0))
-        log(f"{run}/metrics/value_remaining", rr.Scalars(sim.value_remaining))
-        log(f"{run}/metrics/burning_buildings", rr.Scalars(float(sim.burning.sum())))
+        self._origins.append(sim.positions[assigned])
+        self._vectors.append(self.centroids[sim.targets[assigned]] - sim.positions[assigned])
+        self._arrow_colours.append(self._agent_colours[assigned])
+        self._value.append(sim.value_remaining)
+        self._burning.append(float(sim.burning.sum()))
+        state = np.where(sim.burning, 2, np.where(sim.health > 0, 0, 1))
+        if self._building_state is None or not np.array_equal(state, self._building_state):
+            self._building_state = state
+            self._building_ticks.append(tick)
+            self._building_colours.append(_STATE_COLOURS[state])
+        classes = self._fire_classes(sim)
+        if self._fire is None or not np.array_equal(classes, self._fire):
+            self._fire = classes
+            self._fire_ticks.append(tick)
+            self._fire_images.append(classes.tobytes())
+
+    def log_tick(self, sim: Simulation) -> None:
+        self._gather(sim)
+        self._gather_events(sim)
+        if len(self._ticks) >= self.batch:
+            self.flush()
+
+    def flush(self) -> None:
+        """Send everything buffered so far."""
+        if not self._ticks:
+            return
+        send, run = self.stream.send_columns, self.run
+
+        def timeline(ticks: list[int]) -> list:
+            return [rr.TimeColumn("tick", sequence=ticks),
+                    rr.TimeColumn("sim_time", duration=np.asarray(ticks, dtype=float) * self._dt)]
+
+        ticks = timeline(self._ticks)
+        positions = rr.Points2D.columns(positions=np.concatenate(self._positions))
+        send(f"{run}/world/agents", ticks, positions.partition([self.n_agents] * len(self._ticks)))
+        lengths = [len(o) for o in self._origins]
+        send(f"{run}/world/assignments", ticks,
+             rr.Arrows2D.columns(origins=np.concatenate(self._origins), vectors=np.concatenate(self._vectors),
+                                 colors=np.concatenate(self._arrow_colours)).partition(lengths))
+        send(f"{run}/metrics/value_remaining", ticks, rr.Scalars.columns(scalars=self._value))
+        send(f"{run}/metrics/burning_buildings", ticks, rr.Scalars.columns(scalars=self._burning))
+        if self._building_ticks:
+            send(f"{run}/world/buildings", timeline(self._building_ticks),
+                 rr.LineStrips2D.columns(colors=np.concatenate(self._building_colours)).partition(
+                     [len(c) for c in self._building_colours]))
+        if self._fire_ticks:
+            send(f"{run}/world/fire", timeline(self._fire_ticks),
+                 rr.SegmentationImage.columns(buffer=self._fire_images))
+        if self._event_ticks:
+            send(f"{run}/events", timeline(self._event_ticks),
+                 rr.TextLog.columns(text=self._event_text, level=self._event_level))
+        self._reset_buffers()
 
     def _fire_classes(self, sim: Simulation) -> np.ndarray:
         fire_grid, state = sim.fire_grid, sim.fire_state
@@ -136,7 +215,7 @@ class EpisodeRecorder:
         classes[fire_grid.cell_index] = np.where(state.intensity > 0, fire_class, fuel_class)
         return classes.reshape(sim.grid.shape)
 
-    def _log_events(self, sim: Simulation) -> None:
+    def _gather_events(self, sim: Simulation) -> None:
         events, ids = sim.events, [b.id for b in sim.world.buildings]
         lines: list[tuple[str, str]] = []
         struck = set(events.aftershocks.tolist())
@@ -148,13 +227,15 @@ class EpisodeRecorder:
             target = sim.targets[agent]
             lines.append((f"a{agent} -> {ids[target] if target != NO_TARGET else 'idle'}", "DEBUG"))
         for text, level in lines:
-            self.stream.log(f"{self.run}/events", rr.TextLog(text, level=level))
-
-    def log_tick(self, sim: Simulation) -> None:
-        self._log_state(sim)
-        self._log_events(sim)
+            self._event_ticks.append(sim.tick)
+            self._event_text.append(text)
+            self._event_level.append(level)
 
 
-def close(stream: rr.RecordingStream) -> None:
+
+def close(stream: rr.RecordingStream, *recorders: EpisodeRecorder) -> None:
+    """Send what the recorders still hold, then finish the file (or the viewer connection)."""
+    for recorder in recorders:
+        recorder.flush()
     stream.flush()
     stream.disconnect()

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from firesim import fire as firemodel
-from firesim.features import TaskFeatures, WorldGeometry, task_features, world_geometry
+from firesim.features import TaskFeatures, TaskFeaturizer, WorldGeometry, world_geometry
 from firesim.grid import Grid, rasterise
 from firesim.navigation import NavigationFields
 from firesim.physics import ResponderPhysics
@@ -28,7 +28,7 @@ class SimConfig:
     n_agents: int = 3
     ticks: int = 500
     dt: float = 1.0  # seconds per tick
-    substeps: int = 4  # physics steps per tick (0.25 s each moves an agent at most 1 m)
+    substeps: int = 2  # physics steps per tick (0.5 s each moves an agent at most 2 m, half a thin wall)
     cell: float = 2.0  # metres per grid cell
     agent_speed: float = 4.0  # metres per second
     agent_radius: float = 0.6  # metres
@@ -58,6 +58,7 @@ class Simulation:
         self.fire_grid = firemodel.build_fire_grid(self.grid, config.fire)
         self.navigation = NavigationFields(self.grid)
         self.geometry: WorldGeometry = world_geometry(world)
+        self.featurizer = TaskFeaturizer(self.geometry)
         self.sizes = np.array([b.area for b in world.buildings])
         index = world.building_index()
         self.fire_state = firemodel.initial_state(self.fire_grid, np.array([index[f] for f in world.fires], int),
@@ -69,7 +70,9 @@ class Simulation:
         self.tick = 0
         self.health = firemodel.building_health(self.fire_state, self.fire_grid)
         self.burning = firemodel.building_burning(self.fire_state, self.fire_grid)
-        self.events = TickEvents(*(np.flatnonzero(self.burning),) + (np.empty(0, int),) * 4)
+        self.tasks = np.flatnonzero(self.health > 0.0)  # buildings that still have value
+        none = np.empty(0, dtype=np.int64)
+        self._last = (np.zeros_like(self.burning), self.health, none, none)  # for the events of the last tick
         self.features: TaskFeatures | None = None
         self.timings = {"features": 0.0, "market": 0.0, "physics": 0.0, "fire": 0.0} if profile else None
 
@@ -105,11 +108,6 @@ class Simulation:
     # ------------------------------------------------------------------ one tick
 
     @property
-    def tasks(self) -> np.ndarray:
-        """Buildings that still have value."""
-        return np.flatnonzero(self.health > 0.0)
-
-    @property
     def value_remaining(self) -> float:
         return float((self.sizes * self.health).sum() / self.sizes.sum())
 
@@ -118,8 +116,8 @@ class Simulation:
         clock = time.perf_counter() if self.timings is not None else 0.0
         tasks = self.tasks
         cells = self.grid.flat_index(self.positions)
-        travel_time = self.navigation.travel_distance(tasks, cells) / self.config.agent_speed
-        self.features = task_features(self.geometry, tasks, self.burning, self.health, travel_time)
+        travel_time = self.navigation.travel_distance(tasks, cells) * (1.0 / self.config.agent_speed)
+        self.features = self.featurizer(tasks, self.burning, self.health, travel_time)
         bias = self.policy.bias(self.features)
         if self.timings is not None:
             now = time.perf_counter()
@@ -181,7 +179,15 @@ class Simulation:
         self.fire_state = state
         self.health = firemodel.building_health(state, fire_grid)
         self.burning = firemodel.building_burning(state, fire_grid)
-        self.events = TickEvents(
+        if self.tasks.size and (self.health[self.tasks] <= 0.0).any():
+            self.tasks = np.flatnonzero(self.health > 0.0)
+        self._last = (was_burning, old_health, struck, reassigned)
+
+    @property
+    def events(self) -> TickEvents:
+        """What happened in the last tick (computed on demand: only recordings ask)."""
+        was_burning, old_health, struck, reassigned = self._last
+        return TickEvents(
             ignited=np.flatnonzero(self.burning & ~was_burning),
             aftershocks=struck,
             extinguished=np.flatnonzero(was_burning & ~self.burning & (self.health > 0)),

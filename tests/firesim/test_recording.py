@@ -26,7 +26,7 @@ def test_an_episode_recording_holds_the_world_metrics_and_events(tmp_path):
     for _ in range(60):
         sim.step()
         recorder.log_tick(sim)
-    recording.close(stream)
+    recording.close(stream, recorder)
 
     ticks, static = entity_ticks(path)
     for part in ("world/buildings", "world/fire", "world/agents", "world/assignments",
@@ -36,6 +36,5 @@ def test_an_episode_recording_holds_the_world_metrics_and_events(tmp_path):
     assert len(agents) == 61 and min(agents) == 0 and max(agents) == 60  # initial state + every tick
     value = next(n for e, n in ticks.items() if e.endswith("value_remaining"))
     assert len(value) == 61
-    # geometry is static; agents are never logged as static (it would hide their later positions)
+    # geometry and the agents' looks are static; their positions are logged on every tick
     assert any(e.endswith("default/world/buildings") for e in static)
-    assert not any(e.endswith("default/world/agents") for e in static)

@@ -96,3 +96,18 @@ def test_negative_profits_are_still_awarded():
 def test_bad_matrices_are_refused(bad):
     with pytest.raises(ValueError):
         sequential_auction(bad)
+
+
+@pytest.mark.parametrize("shape", [(3, 18), (10, 120), (40, 60), (100, 1000)])
+@pytest.mark.parametrize("seed", range(3))
+def test_both_auction_methods_agree_ties_included(shape, seed):
+    from market.auction import _auction_rowwise, _auction_sorted
+
+    rng = np.random.default_rng(seed)
+    profits = rng.integers(0, 5, size=shape).astype(float)  # many ties
+    profits[rng.random(shape) < 0.1] = -np.inf
+    capacity = rng.integers(1, 3, size=shape[1])
+    a = _auction_sorted(profits, capacity.copy())
+    b = _auction_rowwise(profits, capacity.copy())
+    np.testing.assert_array_equal(a.task_of_agent, b.task_of_agent)
+    assert a.total_profit == pytest.approx(b.total_profit)
