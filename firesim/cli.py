@@ -51,7 +51,47 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+def finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def non_negative_float(text: str) -> float:
+    value = finite_float(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    value = finite_float(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
+    return value
+
+
+def out_file(suffixes: tuple[str, ...]):
+    def parse(text: str) -> Path:
+        path = Path(text)
+        if path.suffix not in suffixes:
+            raise argparse.ArgumentTypeError(f"expected a file name ending in {' or '.join(suffixes)}, got {text!r}")
+        if path.is_dir():
+            raise argparse.ArgumentTypeError(f"{text!r} is a directory")
+        return path
+    return parse
+
+
+yaml_out = out_file((".yaml", ".yml"))
+
+
 def build_parser() -> argparse.ArgumentParser:
+    from firesim.policy import POLICY_HELP
+
     parser = _Parser(prog=PROG, description="Disaster response with a market steered by imitation learning.")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     commands.required = True
@@ -59,18 +99,78 @@ def build_parser() -> argparse.ArgumentParser:
     run = commands.add_parser("run", help="run one episode", description="Run one disaster-response episode.")
     add_world_options(run)
     run.add_argument("--ticks", type=positive_int, default=500, help="ticks of 1 s to simulate (default 500)")
-    run.add_argument("--policy", default="default", help="default (nearest fire, the paper's baseline)")
+    run.add_argument("--policy", default="default", help=POLICY_HELP)
     run.add_argument("--record", type=rrd_path, metavar="OUT.rrd", help="write a rerun recording of the episode")
     run.add_argument("--spawn", action="store_true", help="stream to a new rerun viewer instead of a file")
     run.add_argument("--json", action="store_true", help="print one JSON object with the results on stdout")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(handler=command_run)
 
+    demos = commands.add_parser("demos", help="make or show demonstrations",
+                                description="Make demonstrations (by the expert or by you) or show them.")
+    kinds = demos.add_subparsers(dest="demos_command", metavar="KIND", parser_class=_Parser)
+    kinds.required = True
+    expert = kinds.add_parser("expert", help="record the privileged expert's choices",
+                              description="Record demonstrations from the privileged expert's episodes, where its "
+                                          "choice differs from the nearest fire.")
+    add_world_options(expert)
+    expert.add_argument("--count", type=positive_int, required=True, help="demonstrations to record")
+    expert.add_argument("--ticks", type=positive_int, default=500, help="length of each expert episode")
+    expert.add_argument("--out", type=yaml_out, required=True, metavar="DEMOS.yaml")
+    expert.add_argument("--quiet", action="store_true", help="no progress bar")
+    expert.set_defaults(handler=command_demos_expert)
+    author = kinds.add_parser("author", help="make demonstrations yourself, in the terminal",
+                              description="Walk through scenes of an episode: see a picture and a table of the "
+                                          "tasks, choose each responder's building; each example is appended to "
+                                          "the file at once.")
+    add_world_options(author)
+    author.add_argument("--out", type=yaml_out, required=True, metavar="DEMOS.yaml",
+                        help="demonstration file to append to (created if missing)")
+    author.add_argument("--start", type=positive_int, default=60, help="tick of the first scene (default 60)")
+    author.add_argument("--every", type=positive_int, default=40, help="ticks between scenes (default 40)")
+    author.add_argument("--picture", type=out_file((".png",)), metavar="SCENE.png",
+                        help="where the scene's picture goes (default: beside --out)")
+    author.set_defaults(handler=command_demos_author)
+    show = kinds.add_parser("show", help="turn demonstrations into a recording",
+                            description="Write a rerun recording with one step per demonstration: the scene, the "
+                                        "demonstrated allocation and the nearest-fire choice where it differs.")
+    show.add_argument("demos", metavar="DEMOS.yaml")
+    show.add_argument("--record", type=rrd_path, metavar="OUT.rrd", help="the recording to write")
+    show.add_argument("--spawn", action="store_true", help="open a rerun viewer instead")
+    show.set_defaults(handler=command_demos_show)
+
+    train = commands.add_parser("train", help="learn a policy from demonstrations (MMP)",
+                                description="Learn the market's bias from demonstrations by Maximum Margin Planning.")
+    train.add_argument("--demos", action="append", metavar="DEMOS.yaml",
+                       help="demonstration file (repeatable; default: the six bundled scenes)")
+    train.add_argument("--iterations", type=positive_int, default=500, help="subgradient steps (default 500)")
+    train.add_argument("--regularization", type=non_negative_float, default=TRAINING["regularization"],
+                       help=f"lambda (default {TRAINING['regularization']})")
+    train.add_argument("--step-size", type=positive_float, default=TRAINING["step_size"],
+                       help=f"seconds of bias per unit of feature per step (default {TRAINING['step_size']})")
+    train.add_argument("--schedule", choices=("constant", "sqrt", "inverse"), default=TRAINING["schedule"],
+                       help="step size: constant, step/sqrt(t), or 1/(lambda t) (default constant)")
+    train.add_argument("--loss-scale", type=non_negative_float, default=TRAINING["loss_scale"],
+                       help=f"margin in seconds per responder sent elsewhere (default {TRAINING['loss_scale']})")
+    train.add_argument("--no-averaging", action="store_true", help="return the last iterate, not the tail average")
+    train.add_argument("--inference", choices=("auction", "optimal"), default="auction",
+                       help="market for the loss-augmented problem (default auction)")
+    train.add_argument("--out", type=yaml_out, required=True, metavar="POLICY.yaml")
+    train.add_argument("--record", type=rrd_path, metavar="OUT.rrd", help="record the objective and agreement curves")
+    train.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    train.add_argument("--quiet", action="store_true", help="no progress bar")
+    train.set_defaults(handler=command_train)
+
     bench = commands.add_parser("bench", help="measure speed", description="Measure the speed of each part.")
     bench.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     bench.add_argument("--quiet", action="store_true", help="no progress messages")
     bench.set_defaults(handler=command_bench)
     return parser
+
+
+# Training settings for the fire domain: profits are in seconds, features about 0..1, so the
+# bias must reach tens of seconds to change a choice; a constant step of 10 s gets there.
+TRAINING = {"regularization": 0.001, "step_size": 10.0, "schedule": "constant", "loss_scale": 10.0}
 
 
 def add_world_options(parser: argparse.ArgumentParser) -> None:
@@ -82,26 +182,26 @@ def add_world_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=seed_int, default=0, help="seed of the episode (default 0)")
 
 
+def world_spec(args: argparse.Namespace):
+    """The world option, loaded once (a file is validated before any work starts)."""
+    from firesim.world import load_world
+
+    return args.world if args.world == "random" else load_world(args.world)
+
+
 # ------------------------------------------------------------------ commands
-
-
-def resolve_policy(spec: str):
-    from firesim.policy import DefaultPolicy
-
-    if spec == "default":
-        return DefaultPolicy()
-    raise InputError(f"--policy: expected 'default', got {spec!r}")
 
 
 def command_run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
+    from firesim.policy import resolve_policy
     from firesim.simulation import SimConfig, make_simulation
     from learner.progress import Progress
 
     policy = resolve_policy(args.policy)
     config = replace(SimConfig(), n_agents=args.agents, ticks=args.ticks)
-    sim = make_simulation(args.seed, config, world=args.world, n_buildings=args.buildings, policy=policy)
+    sim = make_simulation(args.seed, config, world=world_spec(args), n_buildings=args.buildings, policy=policy)
     recorder = stream = None
     if args.record or args.spawn:
         from firesim import recording
@@ -139,6 +239,104 @@ def command_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def command_demos_expert(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from firesim.demos import save_demos
+    from firesim.expert_demos import expert_demonstrations
+    from firesim.simulation import SimConfig
+    from learner.progress import Progress
+
+    config = replace(SimConfig(), n_agents=args.agents, ticks=args.ticks)
+    world = world_spec(args)
+    with Progress(args.count, "expert demonstrations", enabled=None if not args.quiet else False) as bar:
+        try:
+            demos = expert_demonstrations(args.count, args.seed, config, world=world, n_buildings=args.buildings,
+                                          on_demo=lambda n: bar.advance())
+        except RuntimeError as exc:
+            raise InputError(f"--count: {exc}") from None
+    save_demos(demos, args.out)
+    print(f"{len(demos)} expert demonstrations written to {args.out}")
+    return 0
+
+
+def command_demos_author(args: argparse.Namespace) -> int:
+    from firesim.authoring import author
+    from firesim.demos import load_demos
+    from firesim.simulation import SimConfig
+
+    if args.out.exists():
+        load_demos(args.out)  # refuse to append to a broken file before asking anything
+    picture = args.picture or args.out.with_suffix(".scene.png")
+    config = SimConfig(n_agents=args.agents)
+    added = author(args.out, config, args.seed, world_spec(args), args.buildings, args.start, args.every, picture)
+    print(f"{added} example(s) added to {args.out}")
+    return 0
+
+
+def command_demos_show(args: argparse.Namespace) -> int:
+    from firesim import recording
+    from firesim.demos import ScenePricer, load_demos
+
+    if not args.record and not args.spawn:
+        raise InputError("--record: expected OUT.rrd (or --spawn to open a viewer)")
+    demos = load_demos(args.demos).demonstrations
+    stream = recording.open_recording(args.record, recording.demos_blueprint(), spawn=args.spawn)
+    try:
+        recording.record_demonstrations(stream, demos, ScenePricer())
+    finally:
+        recording.close(stream)
+    print(f"{len(demos)} demonstrations recorded" + (f" to {args.record}" if args.record else ""))
+    return 0
+
+
+def command_train(args: argparse.Namespace) -> int:
+    import time
+
+    from firesim.demos import ScenePricer, bundled_path, load_demos
+    from firesim.features import FEATURE_NAMES
+    from learner.mmp import MaxMarginPlanner
+    from learner.policy import LinearPolicy
+    from learner.progress import Progress
+
+    paths = args.demos or [str(bundled_path())]
+    demos = [d for path in paths for d in load_demos(path).demonstrations]
+    pricer = ScenePricer()
+    examples = [pricer.example(d, inference=args.inference) for d in demos]
+    settings = {"iterations": args.iterations, "regularization": args.regularization, "step_size": args.step_size,
+                "schedule": args.schedule, "loss_scale": args.loss_scale, "averaging": not args.no_averaging}
+    planner = MaxMarginPlanner(**settings)
+    start = time.perf_counter()
+    with Progress(args.iterations, "MMP", enabled=None if not args.quiet else False) as bar:
+        planner.fit(examples, on_iteration=lambda t: bar.advance())
+    seconds = time.perf_counter() - start
+    training = dict(settings, inference=args.inference, demonstrations=[str(p) for p in paths],
+                    examples=len(examples), train_agreement=round(planner.train_agreement_, 4))
+    policy = LinearPolicy("firesim", FEATURE_NAMES, planner.weights_, training)
+    policy.save(args.out)
+    if args.record:
+        from firesim import recording
+
+        stream = recording.open_recording(args.record, recording.training_blueprint())
+        try:
+            recording.record_training(stream, planner.objective_curve_, planner.agreement_curve_)
+        finally:
+            recording.close(stream)
+    result = {"iterations": args.iterations, "final_objective": planner.final_objective_,
+              "train_agreement": planner.train_agreement_, "weights": policy.weights_by_name(),
+              "examples": len(examples), "decisions": sum(e.decisions for e in examples), "seconds": seconds,
+              "out": str(args.out)}
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"trained on {len(examples)} demonstrations in {seconds:.2f} s: objective {planner.final_objective_:.3f},"
+              f" reproduces {planner.train_agreement_:.0%} of the demonstrated decisions")
+        for name, weight in result["weights"].items():
+            print(f"  {name:>15} {weight:9.3f}")
+        print(f"policy written to {args.out}")
+    return 0
+
+
 def command_bench(args: argparse.Namespace) -> int:
     from firesim.bench import run_bench
 
@@ -157,7 +355,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.handler(args)
     except InputError as exc:
-        print(f"{PROG} {args.command}: error: {exc}", file=sys.stderr)
+        command = " ".join(x for x in (args.command, getattr(args, "demos_command", None)) if x)
+        print(f"{PROG} {command}: error: {exc}", file=sys.stderr)
         return 2
 
 

@@ -7,10 +7,14 @@
 | health          | fuel left in the building                                            | 0..1   |
 | closest_task    | exp(-gap / 10 m) to the nearest other task (wall to wall)            | 0..1   |
 | closest_agent   | exp(-travel time / 25 s) of the nearest responder                    | 0..1   |
-| blurred_size    | Gaussian-blurred (sigma 15 m) size of the other tasks, over the      | ~0..1  |
-|                 | world's largest such density at the start                            |        |
+| blurred_size    | Gaussian-blurred (sigma 15 m) relative size of the other tasks, over | ~0..1  |
+|                 | 3 (about the density inside a block of the generated towns)          |        |
 | blurred_health  | the same for health (how much intact building stands around it)      | ~0..1  |
 | constant        | 1                                                                    | 1      |
+| threatened_value| Gaussian-blurred value (relative size x health) of the other tasks   | ~0..1  |
+|                 | that are not burning, over 3: what a fire here puts at risk. Not one |        |
+|                 | of the paper's eight; kept because it improved held-out results      |        |
+|                 | (learned from the six scenes: 30/30 wins vs 26/30, seeds 100-129)    |        |
 """
 
 from __future__ import annotations
@@ -24,11 +28,12 @@ from firesim import geometry
 from firesim.world import World
 
 FEATURE_NAMES = ("fire", "size", "health", "closest_task", "closest_agent", "blurred_size", "blurred_health",
-                 "constant")
+                 "constant", "threatened_value")
 
 GAP_SCALE = 10.0  # metres
 TRAVEL_SCALE = 25.0  # seconds
 BLUR_SIGMA = 15.0  # metres
+DENSITY_SCALE = 3.0  # blurred sums over this: a fixed scale, so a density means the same in every world
 _GAP_CUTOFF = 60.0  # metres: beyond this exp(-gap/10) is ~0 and the gap is not computed
 
 
@@ -73,10 +78,7 @@ def world_geometry(world: World) -> WorldGeometry:
     d2 = ((centroids[:, None, :] - centroids[None, :, :]) ** 2).sum(axis=2)
     blur = np.exp(-d2 / (2 * BLUR_SIGMA**2))
     np.fill_diagonal(blur, 0.0)
-    size_density = blur @ relative_size
-    health_density = blur.sum(axis=1)
-    return WorldGeometry(relative_size, gap, blur, max(float(size_density.max()), 1e-9),
-                         max(float(health_density.max()), 1e-9))
+    return WorldGeometry(relative_size, gap, blur, DENSITY_SCALE, DENSITY_SCALE)
 
 
 class TaskFeaturizer:
@@ -117,6 +119,8 @@ class TaskFeaturizer:
         values[:, 5] = self._static[:, 2]
         values[:, 6] = self._blur @ task_health * (1.0 / self.geo.health_density_scale)
         values[:, 7] = 1.0
+        intact_value = self._static[:, 0] * task_health * ~burning[tasks]
+        values[:, 8] = self._blur @ intact_value * (1.0 / self.geo.size_density_scale)
         return TaskFeatures(FEATURE_NAMES, values, tasks)
 
 

@@ -17,6 +17,7 @@ from firesim.grid import Grid, rasterise
 from firesim.navigation import NavigationFields
 from firesim.physics import ResponderPhysics
 from firesim.policy import DefaultPolicy, Policy
+from firesim.tasks import TaskMarket, price_tasks
 from firesim.world import World, generate_world, load_world
 from market import sequential_auction
 
@@ -46,20 +47,35 @@ class TickEvents:
     reassigned: np.ndarray  # agents whose target changed
 
 
-class Simulation:
-    """The stateful world: wraps the pure fire step, the physics and the market."""
+class WorldModel:
+    """What never changes in a world: its grid, heat kernel, navigation fields and geometry.
 
-    def __init__(self, world: World, config: SimConfig, fire_rng: np.random.Generator,
-                 aftershock_rng: np.random.Generator, policy: Policy | None = None, profile: bool = False) -> None:
-        self.world, self.config = world, config
-        self.policy = policy if policy is not None else DefaultPolicy()
-        self.fire_rng, self.aftershock_rng = fire_rng, aftershock_rng
+    Built once per world and shared by every run in it (both policies of a paired trial,
+    every scene of a demonstration file); navigation fields fill in lazily.
+    """
+
+    def __init__(self, world: World, config: SimConfig) -> None:
+        self.world = world
         self.grid: Grid = rasterise(world, config.cell, config.agent_radius, config.reach)
         self.fire_grid = firemodel.build_fire_grid(self.grid, config.fire)
         self.navigation = NavigationFields(self.grid)
         self.geometry: WorldGeometry = world_geometry(world)
-        self.featurizer = TaskFeaturizer(self.geometry)
         self.sizes = np.array([b.area for b in world.buildings])
+
+
+class Simulation:
+    """The stateful world: wraps the pure fire step, the physics and the market."""
+
+    def __init__(self, world: World, config: SimConfig, fire_rng: np.random.Generator,
+                 aftershock_rng: np.random.Generator, policy: Policy | None = None, profile: bool = False,
+                 model: WorldModel | None = None) -> None:
+        self.world, self.config = world, config
+        self.policy = policy if policy is not None else DefaultPolicy()
+        self.fire_rng, self.aftershock_rng = fire_rng, aftershock_rng
+        self.model = model if model is not None and model.world is world else WorldModel(world, config)
+        self.grid, self.fire_grid = self.model.grid, self.model.fire_grid
+        self.navigation, self.geometry, self.sizes = self.model.navigation, self.model.geometry, self.model.sizes
+        self.featurizer = TaskFeaturizer(self.geometry)
         index = world.building_index()
         self.fire_state = firemodel.initial_state(self.fire_grid, np.array([index[f] for f in world.fires], int),
                                                   config.fire)
@@ -111,30 +127,33 @@ class Simulation:
     def value_remaining(self) -> float:
         return float((self.sizes * self.health).sum() / self.sizes.sum())
 
+    def price(self) -> TaskMarket:
+        """The tasks of this tick, their features and the fixed part of every profit."""
+        return price_tasks(self.grid, self.navigation, self.featurizer, self.tasks, self.burning, self.health,
+                           self.positions, self.config.agent_speed, self.config.fire_reward)
+
     def allocate(self) -> np.ndarray:
         """Run the market on the current state; returns each agent's target building (or -1)."""
         clock = time.perf_counter() if self.timings is not None else 0.0
-        tasks = self.tasks
-        cells = self.grid.flat_index(self.positions)
-        travel_time = self.navigation.travel_distance(tasks, cells) * (1.0 / self.config.agent_speed)
-        self.features = self.featurizer(tasks, self.burning, self.health, travel_time)
-        bias = self.policy.bias(self.features)
+        market = self.price()
+        self.features = market.features
+        bias = self.policy.bias(market.features)
         if self.timings is not None:
             now = time.perf_counter()
             self.timings["features"] += now - clock
             clock = now
-        reward = self.config.fire_reward * self.burning[tasks]
-        profits = reward[None, :] - travel_time + bias[None, :]
-        assignment = sequential_auction(profits)
-        targets = np.where(assignment.task_of_agent >= 0, tasks[assignment.task_of_agent], NO_TARGET)
+        assignment = sequential_auction(market.base + bias[None, :])
+        targets = np.where(assignment.task_of_agent >= 0, market.tasks[assignment.task_of_agent], NO_TARGET)
         if self.timings is not None:
             self.timings["market"] += time.perf_counter() - clock
         return targets
 
     def step(self, targets: np.ndarray | None = None) -> None:
-        """Advance one tick; the market decides the targets unless they are given."""
+        """Advance one tick. The targets are, in order: those given; those of a policy that
+        allocates by itself (the expert, with `allocate(sim)`); the market's, steered by the policy."""
         if targets is None:
-            targets = self.allocate()
+            allocate = getattr(self.policy, "allocate", None)
+            targets = allocate(self) if allocate is not None else self.allocate()
         clock = time.perf_counter() if self.timings is not None else 0.0
         reassigned = np.flatnonzero(targets != self.targets)
         self.targets = np.asarray(targets, dtype=np.int64)
@@ -227,10 +246,11 @@ def make_world(spec: str | World, n_buildings: int, rng: np.random.Generator) ->
 
 
 def make_simulation(seed: int | np.random.SeedSequence, config: SimConfig, world: str | World = "random",
-                    n_buildings: int = 18, policy: Policy | None = None, profile: bool = False) -> Simulation:
+                    n_buildings: int = 18, policy: Policy | None = None, profile: bool = False,
+                    model: WorldModel | None = None) -> Simulation:
     seeds = EpisodeSeeds.from_seed(seed)
-    built = make_world(world, n_buildings, seeds.world)
-    return Simulation(built, config, seeds.fire, seeds.aftershocks, policy, profile)
+    built = model.world if model is not None else make_world(world, n_buildings, seeds.world)
+    return Simulation(built, config, seeds.fire, seeds.aftershocks, policy, profile, model)
 
 
 def run_episode(sim: Simulation, ticks: int, on_tick=None) -> float:

@@ -58,3 +58,49 @@ def test_help_everywhere():
         with pytest.raises(SystemExit) as stop:
             main(argv)
         assert stop.value.code == 0
+
+
+def test_train_writes_a_policy_that_run_uses(tmp_path, capsys):
+    policy = tmp_path / "learned.yaml"
+    assert main(["train", "--out", str(policy), "--json", "--iterations", "200"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["iterations"] == 200 and result["train_agreement"] >= 0.8
+    assert set(result["weights"]) >= {"fire", "size", "health", "closest_task", "closest_agent", "blurred_size",
+                                      "blurred_health", "constant"}
+    assert main(["run", "--policy", str(policy), "--ticks", "60", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["policy"] == "learned"
+
+
+def test_train_records_its_curves(tmp_path, capsys):
+    rrd = tmp_path / "training.rrd"
+    assert main(["train", "--out", str(tmp_path / "p.yaml"), "--iterations", "50", "--record", str(rrd)]) == 0
+    assert rrd.exists() and rrd.stat().st_size > 500
+
+
+def test_expert_policy_runs(capsys):
+    assert main(["run", "--policy", "expert", "--ticks", "40", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["policy"] == "expert"
+
+
+def test_demos_expert_then_show(tmp_path, capsys):
+    demos, rrd = tmp_path / "expert.yaml", tmp_path / "demos.rrd"
+    assert main(["demos", "expert", "--count", "2", "--seed", "4", "--out", str(demos), "--ticks", "200"]) == 0
+    assert main(["demos", "show", str(demos), "--record", str(rrd)]) == 0
+    assert rrd.exists()
+
+
+@pytest.mark.skipif(not BAD.exists(), reason="shared bad inputs not present")
+@pytest.mark.parametrize("name", ["firedemos_empty.yaml", "firedemos_truncated.yaml", "firedemos_wrong_domain.yaml"])
+def test_train_refuses_bad_demonstrations_and_writes_nothing(tmp_path, capsys, name):
+    out = tmp_path / "p.yaml"
+    assert main(["train", "--demos", str(BAD / name), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and name in err[0] and not out.exists()
+
+
+@pytest.mark.skipif(not BAD.exists(), reason="shared bad inputs not present")
+@pytest.mark.parametrize("name", ["firepolicy_length.yaml", "firepolicy_nan.yaml", "firepolicy_wrong_domain.yaml"])
+def test_run_refuses_bad_policies(capsys, name):
+    assert main(["run", "--policy", str(BAD / name), "--ticks", "5", "--json"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and name in captured.err

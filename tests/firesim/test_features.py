@@ -12,11 +12,12 @@ def test_the_papers_eight_features_in_range():
     for _ in range(60):
         sim.step()
     features = sim.features
-    assert features.names == FEATURE_NAMES and len(FEATURE_NAMES) == 8
-    assert features.values.shape == (len(sim.tasks), 8)
+    paper = ("fire", "size", "health", "closest_task", "closest_agent", "blurred_size", "blurred_health", "constant")
+    assert features.names == FEATURE_NAMES and FEATURE_NAMES[:8] == paper
+    assert features.values.shape == (len(sim.tasks), len(FEATURE_NAMES))
     assert np.isfinite(features.values).all()
     assert set(np.unique(features.column("fire"))) <= {0.0, 1.0}
-    for name in ("health", "closest_task", "closest_agent"):
+    for name in ("health", "closest_task", "closest_agent", "threatened_value"):
         assert ((features.column(name) >= 0) & (features.column(name) <= 1)).all()
     assert (features.column("constant") == 1).all()
     np.testing.assert_array_equal(features.column("fire"), sim.burning[features.tasks])
@@ -29,7 +30,7 @@ def test_cluster_features_tell_a_block_from_an_isolated_house():
     tasks = np.arange(7)
     features = task_features(geo, tasks, np.zeros(7, bool), np.ones(7), np.full((1, 7), 10.0))
     alone, inside = features.values[6], features.values[1]
-    for name in ("closest_task", "blurred_size", "blurred_health"):
+    for name in ("closest_task", "blurred_size", "blurred_health", "threatened_value"):
         i = FEATURE_NAMES.index(name)
         assert inside[i] > 0.5 and alone[i] < 0.05
     assert features.column("size") == __import__("pytest").approx(np.ones(7))

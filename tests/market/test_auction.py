@@ -111,3 +111,13 @@ def test_both_auction_methods_agree_ties_included(shape, seed):
     b = _auction_rowwise(profits, capacity.copy())
     np.testing.assert_array_equal(a.task_of_agent, b.task_of_agent)
     assert a.total_profit == pytest.approx(b.total_profit)
+
+
+@given(profit_matrices())
+@settings(max_examples=200, deadline=None)
+def test_filled_optimum_assigns_as_many_agents_as_any_assignment(profits):
+    filled = optimal_assignment(profits, fill=True)
+    assert_valid(profits, filled)
+    assert filled.n_assigned >= sequential_auction(profits).n_assigned
+    free = optimal_assignment(profits)
+    assert filled.total_profit <= free.total_profit + 1e-6

@@ -1,0 +1,79 @@
+"""Training examples for one-shot allocations: the learner's view of a demonstrated decision.
+
+An `AllocationExample` is a market snapshot: the fixed part of every (agent, task) profit
+(reward - cost), the task features whose weighted sum the learner adds as a bias, and the
+expert's allocation. It implements the learner <-> domain interface of DESIGN §3.1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from market import optimal_assignment, sequential_auction
+
+NONE = -1
+
+
+@dataclass(frozen=True)
+class AllocationExample:
+    base: np.ndarray  # (n_agents, n_tasks) reward - cost; -inf where an agent cannot take a task
+    features: np.ndarray  # (n_tasks, d)
+    demonstrated: np.ndarray  # (n_agents,) task index per agent
+    inference: str = "auction"  # or "optimal": which market solves the loss-augmented problem
+    name: str = ""
+    # What a decision is: "agent" (each agent's task must match) or "task" (which tasks are served,
+    # whoever serves them; the natural unit when features, and so the bias, are per task).
+    decision: str = "agent"
+
+    def _solve(self, profits: np.ndarray) -> np.ndarray:
+        if self.inference == "optimal":
+            return optimal_assignment(profits, fill=True).task_of_agent
+        return sequential_auction(profits).task_of_agent
+
+    def _features_of(self, allocation: np.ndarray) -> np.ndarray:
+        chosen = allocation[allocation != NONE]
+        return self.features[chosen].sum(axis=0)
+
+    def _base_of(self, allocation: np.ndarray) -> float:
+        agents = np.flatnonzero(allocation != NONE)
+        return float(self.base[agents, allocation[agents]].sum())
+
+    def demonstrated_features(self) -> np.ndarray:
+        return self._features_of(self.demonstrated)
+
+    def hamming(self, allocation: np.ndarray) -> float:
+        """Demonstrated decisions that `allocation` gets wrong."""
+        if self.decision == "task":
+            return float(len(set(self.demonstrated[self.demonstrated != NONE].tolist())
+                             - set(allocation[allocation != NONE].tolist())))
+        return float(np.count_nonzero(allocation != self.demonstrated))
+
+    def loss_augmented(self, w: np.ndarray, loss_scale: float = 1.0) -> tuple[np.ndarray, float, float]:
+        """Features and loss of the allocation the market makes on reward - cost + w·f + loss.
+
+        Returns (Fμ*, l(μ*), base(μ*) - base(μ_i)); the last is the fixed part of the score gap,
+        which the objective needs and the subgradient does not.
+        """
+        profits = self.base + (self.features @ w)[None, :]
+        wrong = np.ones_like(profits)
+        demo_agents = np.flatnonzero(self.demonstrated != NONE)
+        if self.decision == "task":
+            wrong[:, self.demonstrated[demo_agents]] = 0.0  # any agent on a demonstrated task is right
+        else:
+            wrong[demo_agents, self.demonstrated[demo_agents]] = 0.0
+        allocation = self._solve(profits + loss_scale * wrong)
+        return (self._features_of(allocation), loss_scale * self.hamming(allocation),
+                self._base_of(allocation) - self._base_of(self.demonstrated))
+
+    def predict(self, w: np.ndarray) -> np.ndarray:
+        return self._solve(self.base + (self.features @ w)[None, :])
+
+    def agreement(self, allocation: np.ndarray) -> float:
+        """Fraction of the demonstrated decisions that `allocation` reproduces."""
+        return 1.0 - self.hamming(np.asarray(allocation)) / self.decisions
+
+    @property
+    def decisions(self) -> int:
+        return len(self.demonstrated)

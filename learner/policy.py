@@ -1,0 +1,86 @@
+"""A learned linear policy: bias = features @ weights, saved to and loaded from YAML."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from learner.inputs import Fields, InputError, atomic_write_text, finite_number, read_yaml
+
+POLICY_VERSION = 1
+
+
+@dataclass(frozen=True)
+class LinearPolicy:
+    domain: str
+    feature_names: tuple[str, ...]
+    weights: np.ndarray  # (d,) one per feature name
+    training: dict = field(default_factory=dict)  # the settings it was trained with, for the record
+    name: str = "learned"
+
+    def bias(self, features: Any) -> np.ndarray:
+        """Bias per task. `features` has `names` and `values` (n_tasks, d), or is a plain matrix."""
+        values = getattr(features, "values", features)
+        names = getattr(features, "names", None)
+        if names is not None and tuple(names) != self.feature_names:
+            values = values[:, [list(names).index(n) for n in self.feature_names]]
+        return values @ self.weights
+
+    def weights_by_name(self) -> dict[str, float]:
+        return {n: float(w) for n, w in zip(self.feature_names, self.weights, strict=True)}
+
+    def to_dict(self) -> dict:
+        return {"version": POLICY_VERSION, "domain": self.domain, "features": list(self.feature_names),
+                "weights": [float(w) for w in self.weights], "training": self.training}
+
+    def save(self, path: str | Path) -> None:
+        atomic_write_text(path, yaml.safe_dump(self.to_dict(), sort_keys=False))
+
+    @staticmethod
+    def load(path: str | Path, domain: str, known_features: tuple[str, ...] | None = None) -> LinearPolicy:
+        """Load and validate a policy file for `domain`; its features must be among `known_features`."""
+        top = Fields(read_yaml(path), path)
+        version = top.get("version", int, f"version {POLICY_VERSION}")
+        if version != POLICY_VERSION:
+            raise top.error("version", f"expected {POLICY_VERSION}, got {version}")
+        found = top.get("domain", str, f"the domain name '{domain}'")
+        if found != domain:
+            raise top.error("domain", f"expected '{domain}', got '{found}' (a policy for another domain)")
+        names = top.get("features", _names, "a non-empty list of distinct feature names")
+        weights = top.get("weights", lambda v: np.array([finite_number(x) for x in _list(v)]),
+                          "a list of finite numbers")
+        if len(weights) != len(names):
+            raise top.error("weights", f"expected {len(names)} weights, one per feature, got {len(weights)}")
+        if known_features is not None:
+            unknown = [n for n in names if n not in known_features]
+            if unknown:
+                raise top.error("features", f"expected names among {', '.join(known_features)}; "
+                                            f"'{unknown[0]}' is not one")
+        training = top.get("training", _mapping, "a mapping of training settings", {})
+        return LinearPolicy(domain, tuple(names), weights, training, name=Path(path).stem)
+
+
+def _list(value: Any) -> list:
+    if not isinstance(value, list):
+        raise TypeError("not a list")
+    return value
+
+
+def _mapping(value: Any) -> dict:
+    if not isinstance(value, dict):
+        raise TypeError("not a mapping")
+    return value
+
+
+def _names(value: Any) -> list[str]:
+    names = _list(value)
+    if not names or not all(isinstance(n, str) for n in names) or len(set(names)) != len(names):
+        raise ValueError("bad names")
+    return names
+
+
+__all__ = ["LinearPolicy", "InputError"]

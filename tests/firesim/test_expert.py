@@ -1,0 +1,67 @@
+from dataclasses import replace
+
+import numpy as np
+
+from firesim.demos import bundled_path, load_demos
+from firesim.expert import Expert
+from firesim.expert_demos import expert_demonstrations
+from firesim.simulation import NO_TARGET, SimConfig, Simulation
+
+
+def scene_simulation(name: str) -> Simulation:
+    demo = next(d for d in load_demos(bundled_path()).demonstrations if d.name == name)
+    scene = demo.scene
+    world = scene.world.__class__(size=scene.world.size, buildings=scene.world.buildings, agent_starts=scene.agents,
+                                  fires=tuple(b.id for b, on in zip(scene.world.buildings, scene.burning, strict=True)
+                                              if on))
+    config = SimConfig(n_agents=len(scene.agents))
+    return Simulation(world, config, np.random.default_rng(0), np.random.default_rng(1)), demo
+
+
+def ignite(sim: Simulation, building: int) -> None:
+    intensity = sim.fire_state.intensity.copy()
+    intensity[sim.fire_grid.first_cell[building]] = sim.config.fire.ignition_intensity
+    sim.fire_state = replace(sim.fire_state, intensity=intensity)
+    sim.burning = sim.burning.copy()
+    sim.burning[building] = True
+
+
+def test_the_expert_drives_past_an_established_isolated_fire_to_save_a_block():
+    sim, demo = scene_simulation("far-cluster-beats-near-isolated")
+    lone, corner = 0, 1
+    sim.fire_state = replace(sim.fire_state, intensity=np.where(sim.fire_grid.building_of_cell == corner, 0.0,
+                                                                 sim.fire_state.intensity))
+    for _ in range(40):  # the lone house burns unattended for 40 s ...
+        sim.step(targets=np.array([NO_TARGET]))
+    ignite(sim, corner)  # ... then the block's corner catches fire
+    expert = Expert()
+    assert expert.plan(sim).tolist() == [corner] == demo.allocation.tolist()
+    assert expert.last_default.tolist() == [lone]  # the market would go to the near fire
+
+
+def test_the_expert_saves_a_fresh_near_fire_before_a_far_one():
+    # Both fires just started: putting out the near one takes seconds, then the crew moves on.
+    sim, _ = scene_simulation("far-cluster-beats-near-isolated")
+    assert Expert().plan(sim).tolist() == [0]
+
+
+def test_expert_demonstrations_are_where_it_differs_from_the_market():
+    demos = expert_demonstrations(3, seed=5, config=SimConfig(ticks=200))
+    assert len(demos) == 3
+    for demo in demos:
+        assert len(set(demo.allocation.tolist())) == len(demo.allocation)
+        assert (demo.scene.health[demo.allocation] > 0).all()
+
+
+def test_the_expert_is_deterministic():
+    def episode():
+        expert = Expert()
+        sim = Simulation(__import__("firesim.world", fromlist=["generate_world"]).generate_world(
+            18, np.random.default_rng(3)), SimConfig(), np.random.default_rng(4), np.random.default_rng(5), expert)
+        for _ in range(80):
+            sim.step()
+        return sim.value_remaining, sim.positions.copy()
+
+    (a, pa), (b, pb) = episode(), episode()
+    assert a == b
+    np.testing.assert_array_equal(pa, pb)

@@ -1,0 +1,95 @@
+import numpy as np
+import pytest
+
+from learner.examples import AllocationExample
+from learner.mmp import MaxMarginPlanner, example_subgradient
+from market import optimal_assignment, sequential_auction
+
+
+def planted_scenes(count: int, w_true: np.ndarray, rng: np.random.Generator, n_agents=3, n_tasks=8):
+    examples = []
+    for _ in range(count):
+        base = -rng.uniform(0, 10, size=(n_agents, n_tasks))  # minus a travel time
+        features = rng.uniform(0, 1, size=(n_tasks, len(w_true)))
+        demonstrated = sequential_auction(base + (features @ w_true)[None, :]).task_of_agent
+        examples.append(AllocationExample(base, features, demonstrated))
+    return examples
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_mmp_recovers_a_planted_policy(seed):
+    rng = np.random.default_rng(seed)
+    w_true = rng.normal(0, 10, size=5)
+    train = planted_scenes(100, w_true, rng)
+    held_out = planted_scenes(300, w_true, rng)
+    learner = MaxMarginPlanner(iterations=400, regularization=0.0, step_size=4.0, schedule="constant",
+                               loss_scale=0.3).fit(train)
+    assert MaxMarginPlanner.agreement(held_out, learner.weights_) >= 0.95
+    assert learner.train_agreement_ >= 0.95
+
+
+def test_the_objective_falls_over_training():
+    rng = np.random.default_rng(3)
+    examples = planted_scenes(20, rng.normal(0, 10, size=4), rng)
+    learner = MaxMarginPlanner(iterations=200, step_size=2.0, schedule="constant").fit(examples)
+    curve = learner.objective_curve_
+    assert curve[-20:].mean() < 0.6 * curve[0]
+    assert learner.final_objective_ <= curve[0]
+
+
+def test_a_demonstration_already_reproduced_with_margin_gives_zero_subgradient():
+    base = np.array([[-1.0, -20.0, -30.0], [-25.0, -2.0, -30.0]])
+    features = np.array([[1.0, 0.0], [0.0, 1.0], [0.5, 0.5]])
+    example = AllocationExample(base, features, np.array([0, 1]))
+    difference, hinge = example_subgradient(example, np.zeros(2), loss_scale=1.0)
+    np.testing.assert_array_equal(difference, 0.0)
+    assert hinge == 0.0
+    learner = MaxMarginPlanner(iterations=10, regularization=0.0).fit([example])
+    np.testing.assert_array_equal(learner.weights_, 0.0)
+
+
+def test_a_violated_demonstration_pushes_weights_towards_it():
+    base = np.array([[-1.0, -5.0]])  # the market prefers task 0 (nearer) ...
+    features = np.array([[0.0], [1.0]])  # ... the expert took task 1
+    example = AllocationExample(base, features, np.array([1]))
+    learner = MaxMarginPlanner(iterations=200, regularization=0.0, step_size=2.0).fit([example])
+    assert learner.weights_[0] > 4.0
+    assert example.agreement(example.predict(learner.weights_)) == 1.0
+
+
+@pytest.mark.parametrize("schedule", ["constant", "sqrt", "inverse"])
+def test_every_step_schedule_learns(schedule):
+    rng = np.random.default_rng(7)
+    examples = planted_scenes(15, rng.normal(0, 10, size=3), rng)
+    learner = MaxMarginPlanner(iterations=150, step_size=2.0, schedule=schedule, regularization=0.05).fit(examples)
+    assert learner.train_agreement_ >= 0.85
+
+
+def test_optimal_inference_is_an_option():
+    rng = np.random.default_rng(9)
+    w_true = rng.normal(0, 10, size=3)
+    examples = []
+    for e in planted_scenes(30, w_true, rng):  # demonstrations by the optimal market this time
+        demonstrated = optimal_assignment(e.base + (e.features @ w_true)[None, :], fill=True).task_of_agent
+        examples.append(AllocationExample(e.base, e.features, demonstrated, inference="optimal"))
+    learner = MaxMarginPlanner(iterations=300, step_size=4.0, schedule="constant", loss_scale=0.3,
+                               regularization=0.0).fit(examples)
+    assert learner.train_agreement_ >= 0.9
+
+
+def test_bad_settings_are_refused():
+    with pytest.raises(ValueError):
+        MaxMarginPlanner(schedule="weird")
+    with pytest.raises(ValueError):
+        MaxMarginPlanner(iterations=0)
+
+
+def test_task_decisions_ignore_who_serves_a_task():
+    base = np.array([[-1.0, -2.0, -9.0], [-2.0, -1.0, -9.0]])
+    features = np.eye(3)
+    by_task = AllocationExample(base, features, np.array([1, 0]), decision="task")
+    by_agent = AllocationExample(base, features, np.array([1, 0]))
+    market_choice = by_task.predict(np.zeros(3))  # [0, 1]: the same two tasks, swapped
+    assert by_task.agreement(market_choice) == 1.0 and by_agent.agreement(market_choice) == 0.0
+    difference, _ = example_subgradient(by_task, np.zeros(3), loss_scale=0.5)
+    np.testing.assert_array_equal(difference, 0.0)
