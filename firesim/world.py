@@ -126,7 +126,7 @@ def world_to_dict(world: World) -> dict:
     doc: dict = {
         "version": WORLD_VERSION,
         "size": [float(world.size[0]), float(world.size[1])],
-        "buildings": [{"id": b.id, "polygon": np.round(b.polygon, 3).tolist()} for b in world.buildings],
+        "buildings": [_building_to_dict(b) for b in world.buildings],
     }
     if world.agent_starts is not None:
         doc["agents"] = np.round(world.agent_starts, 3).tolist()
@@ -135,6 +135,17 @@ def world_to_dict(world: World) -> dict:
     if world.fires:
         doc["fires"] = list(world.fires)
     return doc
+
+
+def _building_to_dict(building: Building) -> dict:
+    """An axis-aligned rectangle as {id, center, size} (shorter to read), anything else as a polygon."""
+    polygon = building.polygon
+    lo, hi = polygon.min(axis=0), polygon.max(axis=0)
+    if len(polygon) == 4 and np.allclose(np.sort(polygon[:, 0]), [lo[0], lo[0], hi[0], hi[0]]) and \
+            np.allclose(np.sort(polygon[:, 1]), [lo[1], lo[1], hi[1], hi[1]]):
+        return {"id": building.id, "center": np.round((lo + hi) / 2, 3).tolist(),
+                "size": np.round(hi - lo, 3).tolist()}
+    return {"id": building.id, "polygon": np.round(polygon, 3).tolist()}
 
 
 def save_world(world: World, path: str | Path) -> None:
