@@ -322,8 +322,12 @@ def command_train(args: argparse.Namespace) -> int:
             recording.record_training(stream, planner.objective_curve_, planner.agreement_curve_)
         finally:
             recording.close(stream)
+    from dataclasses import replace
+
+    by_agent = MaxMarginPlanner.agreement([replace(e, decision="agent") for e in examples], planner.weights_)
     result = {"iterations": args.iterations, "final_objective": planner.final_objective_,
-              "train_agreement": planner.train_agreement_, "weights": policy.weights_by_name(),
+              "train_agreement": planner.train_agreement_, "train_agreement_by_agent": by_agent,
+              "weights": policy.weights_by_name(),
               "examples": len(examples), "decisions": sum(e.decisions for e in examples), "seconds": seconds,
               "out": str(args.out)}
     if args.json:

@@ -1,12 +1,15 @@
 """The privileged expert: it knows the true fire model and plans with it.
 
-At a decision it lists candidate allocations (each responder to one of the burning buildings
-nearest to it, all different) and rolls the real fire model forward from the current state
-for each, all candidates at once as one batch of numpy arrays, with common random numbers
-(every candidate sees the same per-cell draws), and takes the allocation that keeps the most
-value. In the rollouts a responder travels for its real geodesic travel time, works until its
-building is out, then goes to the nearest building still burning. Aftershocks are left out:
-they are the same whatever the allocation.
+At a decision it lists candidate allocations (every set of as many fires as there are
+responders, among the fires nearest to them, matched to the responders by the market) and
+rolls the real fire model forward from the current state for each: all candidates at once as
+one batch of numpy arrays, with common random numbers (every candidate sees the same per-cell
+draws). A few rollouts per candidate screen them; the best few are confirmed against the
+market's own allocation with many more, and the expert deviates from the market only for a
+clear gain. In the rollouts a responder travels for its real geodesic travel time, works
+until its building is out, then goes to the nearest building still burning; a building still
+burning at the horizon counts as lost. Aftershocks are left out: they are the same whatever
+the allocation. Responders left without a fire go where the market sends them.
 
 It re-plans when the fires change (an ignition, a fire put out, a building gone) and at least
 every `replan_every` ticks; in between it keeps its allocation, as a crew commits to a fire.
@@ -31,8 +34,6 @@ class ExpertSettings:
     burning_penalty: float = 1.0  # share of a still-burning building's value counted as lost at the horizon
     samples: int = 3  # rollouts per candidate, each with its own draws (the same for every candidate)
     pool: int = 8  # fires considered in all (the nearest to any responder)
-    mode: str = "sets"  # "sets": roll out sets of fires; "bias": roll out each fire alone, bias the market
-    seconds_per_m2: float = 1.0  # mode "bias": bias of a fire per m² that one crew there saves
     min_gain: float = 5.0  # m² of footprint a plan must save over the market's to be chosen instead
     finalists: int = 3  # best candidates of the screening, confirmed with more rollouts
     confirm_samples: int = 16  # rollouts per finalist
@@ -76,8 +77,6 @@ class Expert:
         if fires.size == 0:
             return default
         self.decisions += 1
-        if self.settings.mode == "bias":
-            return self._complete(sim, market, self._plan_by_bias(sim, market, fires))
         candidates = self._candidates(sim, market, fires)
         rows = [default[None, :]] + ([candidates] if len(candidates) else [])
         candidates = np.unique(np.concatenate(rows), axis=0)
@@ -97,27 +96,6 @@ class Expert:
         """Mean value kept by each candidate over `samples` rollouts (common random numbers)."""
         values = self._rollout(sim, np.tile(candidates, (samples, 1)), samples)
         return values.reshape(samples, -1).mean(axis=0)
-
-    def _plan_by_bias(self, sim: Simulation, market, fires: np.ndarray) -> np.ndarray:
-        """The market steered by a privileged bias: for each fire, the value one crew saves there.
-
-        Each fire is rolled out with the nearest responder working on it (from its arrival) and
-        nobody anywhere else, against a rollout with nobody at all; the difference in m² of
-        footprint kept, times `seconds_per_m2`, is the fire's bias.
-        """
-        column = {int(t): j for j, t in enumerate(market.tasks)}
-        columns = np.array([column[int(f)] for f in fires])
-        nearest_agent = np.argmin(market.travel_time[:, columns], axis=0)
-        n_agents = market.base.shape[0]
-        candidates = np.full((len(fires) + 1, n_agents), NO_TARGET, dtype=np.int64)
-        candidates[np.arange(len(fires)), nearest_agent] = fires
-        samples = self.settings.samples
-        values = self._rollout(sim, np.tile(candidates, (samples, 1)), samples).reshape(samples, -1).mean(axis=0)
-        saved = values[:-1] - values[-1]
-        bias = np.zeros(len(market.tasks))
-        bias[columns] = self.settings.seconds_per_m2 * saved
-        won = sequential_auction(market.base + bias[None, :]).task_of_agent
-        return np.where(won >= 0, market.tasks[np.maximum(won, 0)], NO_TARGET)
 
     def _market_allocation(self, sim: Simulation, market) -> np.ndarray:
         assignment = sequential_auction(market.base)

@@ -316,3 +316,36 @@ def record_training(stream: rr.RecordingStream, objective: np.ndarray, agreement
     stream.log("training/agreement", rr.SeriesLines(names="fraction of demonstrated decisions"), static=True)
     stream.send_columns("training/objective", [iterations], rr.Scalars.columns(scalars=objective))
     stream.send_columns("training/agreement", [iterations], rr.Scalars.columns(scalars=agreement))
+
+
+# ------------------------------------------------------------------ side by side
+
+
+def comparison_blueprint(runs: list[str]) -> rrb.Blueprint:
+    """The runs' worlds side by side above one plot where their value curves overlay."""
+    return rrb.Blueprint(
+        rrb.Vertical(
+            rrb.Horizontal(*[world_view(run) for run in runs]),
+            rrb.Horizontal(
+                rrb.TimeSeriesView(origin="/", contents=[f"{run}/metrics/value_remaining" for run in runs],
+                                   name="value remaining"),
+                rrb.TimeSeriesView(origin="/", contents=[f"{run}/metrics/burning_buildings" for run in runs],
+                                   name="burning buildings"),
+            ),
+            row_shares=[3, 1],
+        ),
+        rrb.TimePanel(state="collapsed", timeline="tick", play_state="following"),
+        collapse_panels=True,
+    )
+
+
+def record_side_by_side(stream: rr.RecordingStream, sims: dict[str, Simulation], ticks: int) -> dict[str, float]:
+    """Run each simulation `ticks` ticks, logging each under its own root; returns value remaining by run."""
+    recorders = {run: EpisodeRecorder(stream, run, sim) for run, sim in sims.items()}
+    for _ in range(ticks):
+        for run, sim in sims.items():
+            sim.step()
+            recorders[run].log_tick(sim)
+    for recorder in recorders.values():
+        recorder.flush()
+    return {run: sim.value_remaining for run, sim in sims.items()}
