@@ -51,6 +51,16 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+def non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
+    return value
+
+
 def finite_float(text: str) -> float:
     try:
         value = float(text)
@@ -160,6 +170,40 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     train.add_argument("--quiet", action="store_true", help="no progress bar")
     train.set_defaults(handler=command_train)
+
+    compare = commands.add_parser("compare", help="paired trials of a policy against a baseline",
+                                  description="Run paired trials (same world and random streams for both policies) "
+                                              "and write trials.jsonl, summary.json and histogram.png to --out.")
+    compare.add_argument("--policy", required=True, help=POLICY_HELP)
+    compare.add_argument("--baseline", default="default", help="the policy to beat (default: default)")
+    compare.add_argument("--trials", type=positive_int, default=100, help="paired trials (default 100)")
+    compare.add_argument("--ticks", type=positive_int, default=500, help="ticks per episode (default 500)")
+    add_world_options(compare)
+    compare.add_argument("--workers", type=positive_int, help="worker processes (default: all cores)")
+    compare.add_argument("--executor", choices=("local", "dask"), default="local",
+                         help="local process pool, or dask.distributed (default local)")
+    compare.add_argument("--scheduler", metavar="ADDRESS",
+                         help="with --executor dask: an existing scheduler (default: start a LocalCluster)")
+    compare.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the results")
+    compare.add_argument("--record-trials", type=non_negative_int, default=0, metavar="K",
+                         help="write side-by-side recordings of the first K trials into --out")
+    compare.add_argument("--resume", action="store_true", help="continue an interrupted comparison in --out")
+    compare.add_argument("--json", action="store_true", help="print the summary as one JSON object on stdout")
+    compare.add_argument("--quiet", action="store_true", help="no progress bar")
+    compare.set_defaults(handler=command_compare)
+
+    demo = commands.add_parser("demo", help="the main job: train, compare, record (as the paper did)",
+                               description="Train on the six bundled demonstrations, compare learned against "
+                                           "default over paired trials on all cores, record a telling trial side "
+                                           "by side, and print our figures beside the paper's.")
+    demo.add_argument("--trials", type=positive_int, default=100, help="paired trials (default 100)")
+    demo.add_argument("--ticks", type=positive_int, default=500, help="ticks per episode (default 500)")
+    demo.add_argument("--workers", type=positive_int, help="worker processes (default: all cores)")
+    demo.add_argument("--seed", type=seed_int, default=2010, help="seed of the comparison (default 2010)")
+    demo.add_argument("--out", type=Path, default=Path("recordings"), metavar="DIR",
+                      help="where firesim_demo.rrd and the firesim_demo/ results go (default recordings)")
+    demo.add_argument("--quiet", action="store_true", help="no progress bar")
+    demo.set_defaults(handler=command_demo)
 
     bench = commands.add_parser("bench", help="measure speed", description="Measure the speed of each part.")
     bench.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -338,6 +382,103 @@ def command_train(args: argparse.Namespace) -> int:
         for name, weight in result["weights"].items():
             print(f"  {name:>15} {weight:9.3f}")
         print(f"policy written to {args.out}")
+    return 0
+
+
+def _checked_policy(spec: str, option: str) -> str:
+    """Validate a policy option now (a file is loaded once here); workers load it again by name."""
+    from firesim.policy import resolve_policy
+
+    try:
+        resolve_policy(spec)
+    except InputError as exc:
+        raise InputError(f"{option}: {exc}") from None
+    return spec if spec in ("default", "expert") else str(Path(spec).resolve())
+
+
+def command_compare(args: argparse.Namespace) -> int:
+    from firesim.evaluation import FireTrialSpec, compare, record_trial
+    from learner.evaluation import trial_seeds
+    from learner.progress import Progress
+
+    if args.scheduler and args.executor != "dask":
+        raise InputError("--scheduler: goes with --executor dask")
+    world = args.world if args.world == "random" else str(Path(args.world).resolve())
+    world_spec(args)  # validate a world file before any work
+    spec = FireTrialSpec(_checked_policy(args.policy, "--policy"), _checked_policy(args.baseline, "--baseline"),
+                         args.ticks, args.agents, args.buildings, world)
+    with Progress(args.trials, "firesim compare", enabled=None if not args.quiet else False) as bar:
+        summary = compare(spec, args.trials, args.seed, args.out, args.executor, args.workers, args.scheduler,
+                          args.resume, on_row=bar.advance)
+    seeds = trial_seeds(args.seed, args.trials)
+    for index in range(min(args.record_trials, args.trials)):
+        record_trial(spec, index, seeds[index], args.out / f"trial_{index:03d}.rrd")
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(_summary_text(summary))
+        print(f"results in {args.out}/: trials.jsonl, summary.json, histogram.png")
+    return 0
+
+
+def _summary_text(summary: dict) -> str:
+    low, high = summary["difference_ci95"]
+    return (f"{summary['trials']} paired trials: policy wins {summary['wins']}, loses {summary['losses']}, "
+            f"ties {summary['ties']}\n"
+            f"mean value remaining {summary['mean_policy']:.3f} (policy) vs {summary['mean_baseline']:.3f} "
+            f"(baseline); difference {summary['mean_difference']:+.3f} [95% CI {low:+.3f}, {high:+.3f}]\n"
+            f"Wilcoxon signed-rank p = {summary['p_value']:.2g}, sign test p = {summary['sign_test_p_value']:.2g}")
+
+
+def command_demo(args: argparse.Namespace) -> int:
+    import shutil
+    import time
+
+    from firesim.demos import ScenePricer, bundled_path, load_demos
+    from firesim.evaluation import FireTrialSpec, compare, record_trial
+    from firesim.features import FEATURE_NAMES
+    from learner.evaluation import read_rows, trial_seeds
+    from learner.mmp import MaxMarginPlanner
+    from learner.policy import LinearPolicy
+    from learner.progress import Progress
+
+    start = time.perf_counter()
+    folder = args.out / "firesim_demo"
+    if folder.exists():
+        shutil.rmtree(folder)  # the demo's own output from an earlier run
+    folder.mkdir(parents=True)
+    examples = [ScenePricer().example(d) for d in load_demos(bundled_path()).demonstrations]
+    planner = MaxMarginPlanner(iterations=500, **{k: TRAINING[k] for k in TRAINING}).fit(examples)
+    policy_path = folder / "learned.yaml"
+    LinearPolicy("firesim", FEATURE_NAMES, planner.weights_, dict(TRAINING, iterations=500)).save(policy_path)
+    print(f"1. trained on the six bundled demonstrations: reproduces {planner.train_agreement_:.0%} of them "
+          f"-> {policy_path}")
+    spec = FireTrialSpec(str(policy_path.resolve()), "default", args.ticks)
+    with Progress(args.trials, "2. paired trials", enabled=None if not args.quiet else False) as bar:
+        summary = compare(spec, args.trials, args.seed, folder, workers=args.workers, on_row=bar.advance)
+    rows = sorted(read_rows(folder / "trials.jsonl"), key=lambda r: r["trial"])
+    telling = max(rows, key=lambda r: r["policy"] - r["baseline"])
+    seeds = trial_seeds(args.seed, args.trials)
+    recording_path = args.out / "firesim_demo.rrd"
+    record_trial(FireTrialSpec(spec.policy, "default", args.ticks), telling["trial"], seeds[telling["trial"]],
+                 recording_path)
+    print(f"2. {args.trials} paired trials of {args.ticks} ticks (3 agents, 18 buildings) -> {folder}/")
+    print(f"3. trial {telling['trial']} (learned {telling['policy']:.0%} vs default {telling['baseline']:.0%}) "
+          f"recorded side by side -> {recording_path}  (open with: rerun {recording_path})\n")
+    mean_gap = summary["mean_policy"] - summary["mean_baseline"]
+    table = [
+        ("", "paper (IROS 2010)", "this run"),
+        ("trials", "100", str(summary["trials"])),
+        ("learned beats default", "63", str(summary["wins"])),
+        ("learned loses", "-", str(summary["losses"])),
+        ("mean value remaining, learned", "64%", f"{summary['mean_policy']:.0%}"),
+        ("mean value remaining, default", "53%", f"{summary['mean_baseline']:.0%}"),
+        ("mean gap (points)", "11", f"{100 * mean_gap:.1f}"),
+        ("Wilcoxon p", "5e-6", f"{summary['p_value']:.1g}"),
+    ]
+    for name, paper, ours in table:
+        print(f"  {name:<32} {paper:>18} {ours:>10}")
+    print(f"\ndone in {time.perf_counter() - start:.0f} s; histogram: {folder / 'histogram.png'}")
     return 0
 
 

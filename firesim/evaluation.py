@@ -1,0 +1,112 @@
+"""Paired comparisons in the fire domain: one trial = both policies on the same world and streams."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from firesim.policy import resolve_policy
+from firesim.simulation import EpisodeSeeds, SimConfig, WorldModel, make_simulation, run_episode
+from firesim.world import World, generate_world, load_world
+from learner.evaluation import TrialLog, read_rows, run_trials, trial_seeds, write_histogram
+from learner.statistics import paired_summary
+
+_WORLDS: dict[str, World] = {}  # world files loaded once per worker process
+
+
+@dataclass(frozen=True)
+class FireTrialSpec:
+    policy: str  # default, expert or a policy file
+    baseline: str
+    ticks: int = 500
+    n_agents: int = 3
+    n_buildings: int = 18
+    world: str = "random"  # or a world file
+
+
+def trial_world(spec: FireTrialSpec, seed: int) -> World:
+    if spec.world == "random":
+        return generate_world(spec.n_buildings, EpisodeSeeds.from_seed(seed).world)
+    if spec.world not in _WORLDS:
+        _WORLDS[spec.world] = load_world(spec.world)
+    return _WORLDS[spec.world]
+
+
+def trial_simulations(spec: FireTrialSpec, seed: int):
+    """The policy's and the baseline's simulations of one trial, sharing the world's model."""
+    config = replace(SimConfig(), n_agents=spec.n_agents, ticks=spec.ticks)
+    world = trial_world(spec, seed)
+    model = WorldModel(world, config)
+    return [make_simulation(seed, config, world=world, policy=resolve_policy(name), model=model)
+            for name in (spec.policy, spec.baseline)]
+
+
+def fire_trial(index: int, seed: int, spec: FireTrialSpec) -> dict:
+    """Run trial `index`: value remaining of the policy and of the baseline."""
+    policy_sim, baseline_sim = trial_simulations(spec, seed)
+    return {"trial": index, "seed": seed, "policy": run_episode(policy_sim, spec.ticks),
+            "baseline": run_episode(baseline_sim, spec.ticks)}
+
+
+def compare(spec: FireTrialSpec, trials: int, seed: int, out: Path, executor: str = "local",
+            workers: int | None = None, scheduler: str | None = None, resume: bool = False,
+            on_row=None) -> dict:
+    """Run (or finish) a comparison into `out`; returns the summary (also written to summary.json)."""
+    settings = dict(asdict(spec), trials=trials, seed=seed)
+    log = TrialLog(out, settings, resume)
+    seeds = trial_seeds(seed, trials)
+    missing = [i for i in range(trials) if i not in log.rows]
+    if on_row is not None and len(log.rows):
+        on_row(len(log.rows))
+    try:
+        for row in run_trials(fire_trial, spec, seeds, missing, executor, workers, scheduler):
+            log.add(row)
+            if on_row is not None:
+                on_row(1)
+    finally:
+        log.close()
+    return summarise(spec, out, seed)
+
+
+def summarise(spec: FireTrialSpec, out: Path, seed: int) -> dict:
+    rows = sorted(read_rows(out / "trials.jsonl"), key=lambda r: r["trial"])
+    policy = np.array([r["policy"] for r in rows])
+    baseline = np.array([r["baseline"] for r in rows])
+    summary = paired_summary(policy, baseline, np.random.default_rng(seed))
+    summary.update(policy=spec.policy, baseline=spec.baseline, ticks=spec.ticks, agents=spec.n_agents,
+                   buildings=spec.n_buildings, world=spec.world, seed=seed)
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    write_histogram(out / "histogram.png", policy, baseline, _label(spec.policy), _label(spec.baseline),
+                    "fraction of building value remaining",
+                    f"{len(rows)} paired trials: {_label(spec.policy)} wins {summary['wins']}, "
+                    f"loses {summary['losses']}, p = {summary['p_value']:.2g}")
+    return summary
+
+
+def _label(name: str) -> str:
+    return Path(name).stem if name not in ("default", "expert") else name
+
+
+def record_trial(spec: FireTrialSpec, index: int, seed: int, path: Path) -> dict[str, float]:
+    """A side-by-side recording of one trial (both runs as subtrees of one recording)."""
+    from firesim import recording
+
+    policy_sim, baseline_sim = trial_simulations(spec, seed)
+    runs = {"policy": policy_sim, "baseline": baseline_sim}
+    names = {"policy": _run_name(spec.policy, "policy"), "baseline": _run_name(spec.baseline, "baseline")}
+    if names["policy"] == names["baseline"]:
+        names = {"policy": "policy", "baseline": "baseline"}
+    sims = {names[k]: sim for k, sim in runs.items()}
+    stream = recording.open_recording(path, recording.comparison_blueprint(list(sims)))
+    try:
+        return recording.record_side_by_side(stream, sims, spec.ticks)
+    finally:
+        recording.close(stream)
+
+
+def _run_name(name: str, fallback: str) -> str:
+    label = _label(name)
+    return label if label.replace("_", "").isalnum() else fallback
