@@ -104,3 +104,22 @@ def test_run_refuses_bad_policies(capsys, name):
     assert main(["run", "--policy", str(BAD / name), "--ticks", "5", "--json"]) == 2
     captured = capsys.readouterr()
     assert captured.out == "" and name in captured.err
+
+
+def test_compare_json_summary_and_recorded_trial(tmp_path, capsys):
+    out = tmp_path / "cmp"
+    assert main(["compare", "--policy", "expert", "--trials", "2", "--ticks", "40", "--workers", "1",
+                 "--record-trials", "1", "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["trials"] == 2 and summary["policy"] == "expert" and summary["baseline"] == "default"
+    assert (out / "trial_000.rrd").exists() and not (out / "trial_001.rrd").exists()
+
+
+@pytest.mark.parametrize("argv", [["compare", "--policy", "default", "--trials", "0", "--out", "x"],
+                                  ["compare", "--policy", "nope.yaml", "--out", "x"],
+                                  ["compare", "--policy", "default", "--scheduler", "tcp://1.2.3.4:1", "--out", "x"]])
+def test_compare_refuses_bad_options(argv, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as stop:
+        raise SystemExit(main(argv))
+    assert stop.value.code == 2 and not (tmp_path / "x").exists()

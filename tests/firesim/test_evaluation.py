@@ -1,0 +1,72 @@
+import json
+
+import pytest
+
+from firesim.evaluation import FireTrialSpec, compare, fire_trial, record_trial
+from firesim.simulation import SimConfig, make_simulation, run_episode
+from learner.evaluation import read_rows, trial_seeds
+from learner.inputs import InputError
+
+SPEC = FireTrialSpec("expert", "default", ticks=60)
+
+
+def rows_of(folder):
+    return sorted((r["trial"], r["seed"], r["policy"], r["baseline"]) for r in read_rows(folder / "trials.jsonl"))
+
+
+def test_a_trial_is_both_policies_on_the_same_episode():
+    seed = trial_seeds(3, 1)[0]
+    row = fire_trial(0, seed, FireTrialSpec("default", "default", ticks=80))
+    assert row["policy"] == row["baseline"]  # same world, same streams: identical runs
+    alone = run_episode(make_simulation(seed, SimConfig()), 80)
+    assert row["policy"] == alone  # `firesim run --seed SEED` replays the trial
+
+
+def test_results_do_not_depend_on_workers_or_executor(tmp_path):
+    one = compare(SPEC, 4, 5, tmp_path / "one", workers=1)
+    two = compare(SPEC, 4, 5, tmp_path / "two", workers=2)
+    assert rows_of(tmp_path / "one") == rows_of(tmp_path / "two")
+    assert one["wins"] == two["wins"] and one["p_value"] == two["p_value"]
+
+
+def test_dask_matches_the_local_pool_row_for_row(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None)
+    try:
+        compare(SPEC, 3, 9, tmp_path / "dask", executor="dask", scheduler=cluster.scheduler_address)
+    finally:
+        cluster.close()
+    compare(SPEC, 3, 9, tmp_path / "local", workers=1)
+    assert rows_of(tmp_path / "dask") == rows_of(tmp_path / "local")
+
+
+def test_resume_runs_only_the_missing_trials(tmp_path):
+    folder = tmp_path / "cmp"
+    compare(SPEC, 3, 2, folder, workers=1)
+    full = rows_of(folder)
+    lines = (folder / "trials.jsonl").read_text().splitlines()
+    (folder / "trials.jsonl").write_text(lines[0] + "\n" + lines[1][:10])  # interrupted mid-row
+    seen = []
+    summary = compare(SPEC, 3, 2, folder, workers=1, resume=True, on_row=seen.append)
+    assert rows_of(folder) == full and summary["trials"] == 3
+    assert seen == [1, 1, 1]  # one row kept, two run again
+    with pytest.raises(InputError, match="--resume"):
+        compare(SPEC, 3, 2, folder, workers=1)  # not without --resume
+    with pytest.raises(InputError, match="other settings"):
+        compare(FireTrialSpec("expert", "default", ticks=61), 3, 2, folder, workers=1, resume=True)
+
+
+def test_outputs_summary_histogram_and_recording(tmp_path):
+    folder = tmp_path / "cmp"
+    summary = compare(SPEC, 3, 4, folder, workers=1)
+    on_disk = json.loads((folder / "summary.json").read_text())
+    assert on_disk["wins"] == summary["wins"]
+    for key in ("trials", "wins", "losses", "ties", "mean_policy", "mean_baseline", "p_value", "policy", "baseline",
+                "median_policy", "difference_ci95", "sign_test_p_value"):
+        assert key in summary
+    assert (folder / "histogram.png").read_bytes()[:4] == b"\x89PNG"
+    path = folder / "trial_000.rrd"
+    values = record_trial(SPEC, 0, trial_seeds(4, 1)[0], path)
+    assert path.exists() and set(values) == {"expert", "default"}
+    row = next(r for r in read_rows(folder / "trials.jsonl") if r["trial"] == 0)
+    assert values["expert"] == row["policy"] and values["default"] == row["baseline"]
