@@ -82,6 +82,17 @@ def market_vs_optimal(n_agents: int = 100, n_tasks: int = 1000, repeats: int = 5
             "optimal_us": 1e6 * optimal_time / repeats, "value_ratio": float(np.mean(ratios))}
 
 
+def training_time() -> float:
+    from firesim.cli import TRAINING
+    from firesim.demos import ScenePricer, bundled_path, load_demos
+    from learner.mmp import MaxMarginPlanner
+
+    examples = [ScenePricer().example(d) for d in load_demos(bundled_path()).demonstrations]
+    start = time.perf_counter()
+    MaxMarginPlanner(iterations=500, **TRAINING).fit(examples)
+    return time.perf_counter() - start
+
+
 def run_bench(log: Callable[[str], None] | None = None) -> dict:
     say = log or (lambda _text: None)
     say("paper scenario (18 buildings, 3 agents), headless, one process ...")
@@ -92,12 +103,18 @@ def run_bench(log: Callable[[str], None] | None = None) -> dict:
     result["recording_us_per_tick"] = recording_cost()
     say(f"  recording {result['recording_us_per_tick']:.0f} us per tick")
     result["market_vs_optimal"] = market_vs_optimal()
+    result["train_500_iterations_s"] = training_time()
+    say(f"500 MMP iterations on the six bundled demonstrations: {result['train_500_iterations_s']:.2f} s")
     m = result["market_vs_optimal"]
     say(f"market 100 x 1000: auction {m['auction_us']:.0f} us, optimal {m['optimal_us']:.0f} us, "
         f"value ratio {m['value_ratio']:.4f}")
     result["scale"] = []
-    for buildings, agents, ticks in ((18, 3, 500), (120, 10, 200)):
+    for buildings, agents, ticks in ((18, 3, 500), (120, 10, 200), (1000, 50, 100)):
+        start = time.perf_counter()
         tps = ticks_per_second(buildings, agents, ticks, range(1))
-        result["scale"].append({"buildings": buildings, "agents": agents, "ticks_per_s": tps})
-        say(f"scale {buildings} buildings x {agents} agents: {tps:.0f} ticks/s")
+        wall = time.perf_counter() - start
+        result["scale"].append({"buildings": buildings, "agents": agents, "ticks_per_s": tps,
+                                "ticks": ticks, "wall_s_with_setup": wall})
+        say(f"scale {buildings} buildings x {agents} agents: {tps:.0f} ticks/s "
+            f"({ticks} ticks, {wall:.1f} s with set-up)")
     return result

@@ -219,7 +219,7 @@ TRAINING = {"regularization": 0.001, "step_size": 10.0, "schedule": "constant", 
 
 def add_world_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--world", default="random", metavar="random|FILE",
-                        help="a generated town (default) or a world file (YAML)")
+                        help="a generated town (default), a world file (YAML) or OpenStreetMap footprints (.geojson)")
     parser.add_argument("--agents", type=positive_int, default=3, help="responders (default 3)")
     parser.add_argument("--buildings", type=positive_int, default=18,
                         help="buildings in a generated town (default 18)")
@@ -270,9 +270,13 @@ def command_run(args: argparse.Namespace) -> int:
     result = {"value_remaining": sim.value_remaining, "policy": policy.name, "seed": args.seed,
               "ticks": sim.tick, "agents": args.agents, "buildings": sim.world.n_buildings,
               "world": args.world}
+    if sim.world.skipped:
+        result["skipped"] = sim.world.skipped
     if args.json:
         print(json.dumps(result))
     else:
+        if sim.world.skipped:
+            print("map import skipped " + ", ".join(f"{n} {k.replace('_', ' ')}" for k, n in sim.world.skipped.items()))
         print(f"value remaining {sim.value_remaining:.1%} after {sim.tick} ticks "
               f"({args.agents} agents, {sim.world.n_buildings} buildings, seed {args.seed}, policy {policy.name})")
         if args.record:

@@ -169,14 +169,13 @@ class Expert:
         n_candidates, n_agents = candidates.shape
         between = self._between_buildings(sim)
         cells = sim.grid.flat_index(sim.positions)
-        start = sim.navigation._nearest_passable[cells]
         targets = candidates.copy()
         eta = np.zeros((n_candidates, n_agents))
         for agent in range(n_agents):
             chosen = targets[:, agent]
             ok = chosen != NO_TARGET
-            sim.navigation.ensure(np.unique(chosen[ok]))
-            eta[ok, agent] = sim.navigation._fields[chosen[ok], start[agent]] / sim.config.agent_speed
+            distance = sim.navigation.travel_distance(chosen[ok], cells[agent:agent + 1])[0]
+            eta[ok, agent] = distance / sim.config.agent_speed
         # Only the cells fire can reach matter: those of buildings linked to a burning one by
         # gaps the heat kernel spans. Elsewhere every candidate keeps the same value.
         cells_in_play = np.flatnonzero(self._in_play(sim)[fire_grid.building_of_cell])

@@ -50,7 +50,13 @@ class ResponderPhysics:
 
 
 def _convex_pieces(polygon: np.ndarray) -> list[np.ndarray]:
+    """Convex parts of a footprint (pymunk shapes must be convex); its hull if decomposition fails."""
     if geometry.is_convex(polygon):
         return [polygon]
     ring = [tuple(p) for p in polygon] + [tuple(polygon[0])]
-    return [np.array(piece) for piece in convex_decomposition(ring, 0.1)]
+    try:
+        pieces = [np.array([tuple(v) for v in piece]) for piece in convex_decomposition(ring, 0.05)]
+    except Exception:  # noqa: BLE001 - pymunk raises plain errors on self-intersecting rings
+        pieces = []
+    pieces = [p for p in pieces if len(p) >= 3 and geometry.area(p) > 1e-6]
+    return pieces or [polygon]

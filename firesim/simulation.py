@@ -58,7 +58,10 @@ class WorldModel:
         self.world = world
         self.grid: Grid = rasterise(world, config.cell, config.agent_radius, config.reach)
         self.fire_grid = firemodel.build_fire_grid(self.grid, config.fire)
-        self.navigation = NavigationFields(self.grid)
+        centroids = np.array([b.centroid for b in world.buildings])
+        radii = np.array([np.sqrt(((b.polygon - c) ** 2).sum(axis=1)).max()
+                          for b, c in zip(world.buildings, centroids, strict=True)])
+        self.navigation = NavigationFields(self.grid, centroids, radii)
         self.geometry: WorldGeometry = world_geometry(world)
         self.sizes = np.array([b.area for b in world.buildings])
 
@@ -129,8 +132,9 @@ class Simulation:
 
     def price(self) -> TaskMarket:
         """The tasks of this tick, their features and the fixed part of every profit."""
+        exact = self.burning[self.tasks] | np.isin(self.tasks, self.targets)
         return price_tasks(self.grid, self.navigation, self.featurizer, self.tasks, self.burning, self.health,
-                           self.positions, self.config.agent_speed, self.config.fire_reward)
+                           self.positions, self.config.agent_speed, self.config.fire_reward, exact)
 
     def allocate(self) -> np.ndarray:
         """Run the market on the current state; returns each agent's target building (or -1)."""

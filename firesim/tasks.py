@@ -25,13 +25,14 @@ class TaskMarket:
 
 def price_tasks(grid: Grid, navigation: NavigationFields, featurizer: TaskFeaturizer, tasks: np.ndarray,
                 burning: np.ndarray, health: np.ndarray, positions: np.ndarray, agent_speed: float,
-                fire_reward: float) -> TaskMarket:
+                fire_reward: float, exact: np.ndarray | None = None) -> TaskMarket:
     """Every building in `tasks` priced for agents at `positions`.
 
     The default reward: `fire_reward` for each burning building, nothing for the others.
+    exact: (n_tasks,) which tasks must be priced by their navigation fields in a large world.
     """
     cells = grid.flat_index(positions)
-    travel_time = navigation.travel_distance(tasks, cells) * (1.0 / agent_speed)
+    travel_time = navigation.travel_distance(tasks, cells, exact) * (1.0 / agent_speed)
     features = featurizer(tasks, burning, health, travel_time)
     reward = fire_reward * burning[tasks]
     return TaskMarket(tasks, features, reward[None, :] - travel_time, travel_time)

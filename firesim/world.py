@@ -40,6 +40,7 @@ class World:
     agent_starts: np.ndarray | None = None  # (n, 2) metres; None: placed at the station
     station: tuple[float, float] | None = None  # where responders gather; None: bottom edge, middle
     fires: tuple[str, ...] = field(default=())  # ids of buildings burning at the start
+    skipped: dict = field(default_factory=dict)  # what a map import passed over, by reason
 
     @property
     def n_buildings(self) -> int:
@@ -153,7 +154,12 @@ def save_world(world: World, path: str | Path) -> None:
 
 
 def load_world(path: str | Path) -> World:
-    """Load a world file (the YAML form of DESIGN §3.3), validating every field."""
+    """Load a world file, validating every field: the YAML form of DESIGN §3.3, or a GeoJSON
+    FeatureCollection of building footprints (.geojson, as OpenStreetMap exports them)."""
+    from firesim.geojson import is_geojson, load_geojson
+
+    if is_geojson(path):
+        return load_geojson(path)
     return world_from_dict(read_yaml(path), path)
 
 
