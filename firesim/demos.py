@@ -106,12 +106,7 @@ def bundled_path() -> Path:
 def load_demos(path: str | Path) -> DemoSet:
     path = Path(path)
     top = Fields(read_yaml(path), path)
-    version = top.get("version", int, f"version {DEMOS_VERSION}")
-    if version != DEMOS_VERSION:
-        raise top.error("version", f"expected {DEMOS_VERSION}, got {version}")
-    domain = top.get("domain", str, f"'{DOMAIN}'")
-    if domain != DOMAIN:
-        raise top.error("domain", f"expected '{DOMAIN}', got '{domain}' (demonstrations for another domain)")
+    top.expect_header(DEMOS_VERSION, DOMAIN, "demonstration file")
     worlds: dict[str, World] = {}
     for name, spec in top.get("worlds", _mapping, "a mapping of world names to worlds", {}).items():
         worlds[str(name)] = _world(spec, path, f"worlds.{name}")

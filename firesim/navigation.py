@@ -75,9 +75,10 @@ class NavigationFields:
 
     def ensure(self, buildings: np.ndarray) -> None:
         """Compute the fields of these buildings if they are not known yet."""
-        buildings = np.asarray(buildings, dtype=np.int64)
-        missing = buildings[self.row_of[buildings] < 0]
-        for building in np.unique(missing):
+        unknown = self.row_of[buildings] < 0
+        if not unknown.any():
+            return
+        for building in np.unique(np.asarray(buildings)[unknown]):
             ring = self.grid.reach[building]
             if ring.size:
                 field = dijkstra(self._graph, directed=False, indices=ring, min_only=True)

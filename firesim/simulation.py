@@ -132,7 +132,7 @@ class Simulation:
 
     def price(self) -> TaskMarket:
         """The tasks of this tick, their features and the fixed part of every profit."""
-        exact = self.burning[self.tasks] | np.isin(self.tasks, self.targets)
+        exact = None if self.navigation.eager else self.burning[self.tasks] | np.isin(self.tasks, self.targets)
         return price_tasks(self.grid, self.navigation, self.featurizer, self.tasks, self.burning, self.health,
                            self.positions, self.config.agent_speed, self.config.fire_reward, exact)
 

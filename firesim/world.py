@@ -172,9 +172,7 @@ def _point(value) -> np.ndarray:
 
 def world_from_dict(doc, path: str | Path) -> World:
     top = Fields(doc, path)
-    version = top.get("version", int, f"version {WORLD_VERSION}")
-    if version != WORLD_VERSION:
-        raise top.error("version", f"expected {WORLD_VERSION}, got {version}")
+    top.expect_header(WORLD_VERSION)
     width, height = top.get("size", lambda v: [positive_number(x) for x in _pair(v)],
                             "[width, height] in metres, both positive")
     raw = top.get("buildings", _list, "a list of buildings")

@@ -86,6 +86,16 @@ class Fields:
         except (TypeError, ValueError):
             raise self.error(name, f"expected {expected}, got {self.data[name]!r:.60}") from None
 
+    def expect_header(self, version: int, domain: str | None = None, kind: str = "file") -> None:
+        """Check the `version` (and `domain`) fields every project file starts with."""
+        found = self.get("version", int, f"version {version}")
+        if found != version:
+            raise self.error("version", f"expected {version}, got {found}")
+        if domain is not None:
+            name = self.get("domain", str, f"the domain name '{domain}'")
+            if name != domain:
+                raise self.error("domain", f"expected '{domain}', got '{name}' (a {kind} for another domain)")
+
     def child(self, name: str, index: int | None = None) -> str:
         base = ".".join(x for x in (self.where, name) if x)
         return base if index is None else f"{base}[{index}]"

@@ -44,12 +44,7 @@ class LinearPolicy:
     def load(path: str | Path, domain: str, known_features: tuple[str, ...] | None = None) -> LinearPolicy:
         """Load and validate a policy file for `domain`; its features must be among `known_features`."""
         top = Fields(read_yaml(path), path)
-        version = top.get("version", int, f"version {POLICY_VERSION}")
-        if version != POLICY_VERSION:
-            raise top.error("version", f"expected {POLICY_VERSION}, got {version}")
-        found = top.get("domain", str, f"the domain name '{domain}'")
-        if found != domain:
-            raise top.error("domain", f"expected '{domain}', got '{found}' (a policy for another domain)")
+        top.expect_header(POLICY_VERSION, domain, "policy")
         names = top.get("features", _names, "a non-empty list of distinct feature names")
         weights = top.get("weights", lambda v: np.array([finite_number(x) for x in _list(v)]),
                           "a list of finite numbers")
