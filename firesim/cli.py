@@ -468,12 +468,16 @@ def command_bench(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    command = " ".join(x for x in (args.command, getattr(args, "demos_command", None)) if x)
     try:
         return args.handler(args)
     except InputError as exc:
-        command = " ".join(x for x in (args.command, getattr(args, "demos_command", None)) if x)
         print(f"{PROG} {command}: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        kept = " (finished trials are kept: run again with --resume)" if args.command == "compare" else ""
+        print(f"\n{PROG} {command}: interrupted{kept}", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":
