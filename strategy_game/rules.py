@@ -1,0 +1,88 @@
+"""The rules of the adversarial game (DESIGN §5), headless and vectorised over many games.
+
+Each game draws a strategic advantage in [0, 1] for every passage. Two teams of `n_agents`
+each put every agent on offense or defense in one passage, unaware of the other's choice.
+In a passage, one team's offense meets the other's defense in one-on-one matchups until one
+side has no agents left; the offense wins a matchup with probability
+clip(advantage - defensive_bias, low, high). Surviving offense agents score a point each;
+a team's score is its points minus the other team's (-n_agents..n_agents).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class GameParams:
+    passages: int = 3
+    n_agents: int = 8  # per team
+    defensive_bias: float = 0.075  # taken off the offense's chance in every matchup
+    min_offense_chance: float = 0.05
+    max_offense_chance: float = 0.95
+
+
+def draw_advantages(rng: np.random.Generator, games: int, params: GameParams = GameParams()) -> np.ndarray:
+    """(games, passages) advantages, uniform in [0, 1]."""
+    return rng.random((games, params.passages))
+
+
+def offense_chance(advantages: np.ndarray, params: GameParams = GameParams()) -> np.ndarray:
+    return np.clip(advantages - params.defensive_bias, params.min_offense_chance, params.max_offense_chance)
+
+
+def survivors(offense: np.ndarray, defense: np.ndarray, chance: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Offense agents left when one side of each passage is exhausted (arrays of one shape).
+
+    Matchups are played in lockstep over all passages of all games: at most
+    offense + defense - 1 rounds, each a Bernoulli draw where both sides still have agents.
+    """
+    attack = np.array(offense, dtype=np.int64, copy=True)
+    guard = np.array(defense, dtype=np.int64, copy=True)
+    rounds = int((attack + guard).max(initial=0))
+    for _ in range(max(rounds - 1, 0)):
+        fighting = (attack > 0) & (guard > 0)
+        if not fighting.any():
+            break
+        offense_wins = rng.random(attack.shape) < chance
+        guard -= fighting & offense_wins
+        attack -= fighting & ~offense_wins
+    return np.where(guard > 0, 0, attack)
+
+
+def play(ours: tuple[np.ndarray, np.ndarray], theirs: tuple[np.ndarray, np.ndarray], advantages: np.ndarray,
+         rng: np.random.Generator, params: GameParams = GameParams()) -> np.ndarray:
+    """Our score in each game: (offense, defense) per team, each (games, passages)."""
+    chance = offense_chance(advantages, params)
+    our_points = survivors(ours[0], theirs[1], chance, rng).sum(axis=-1)
+    their_points = survivors(theirs[0], ours[1], chance, rng).sum(axis=-1)
+    return our_points - their_points
+
+
+def expected_survivors_table(chance: float, n_agents: int) -> np.ndarray:
+    """T[i, j]: expected offense survivors when i offense meet j defense (exact, by recursion)."""
+    table = np.zeros((n_agents + 1, n_agents + 1))
+    table[:, 0] = np.arange(n_agents + 1)
+    for i in range(1, n_agents + 1):
+        for j in range(1, n_agents + 1):
+            table[i, j] = chance * table[i, j - 1] + (1.0 - chance) * table[i - 1, j]
+    return table
+
+
+def allocations(n_agents: int, passages: int) -> np.ndarray:
+    """Every way to put n_agents on the 2 x passages tasks: (count, 2 * passages) rows of
+    [offense per passage..., defense per passage...]."""
+    parts = 2 * passages
+    rows: list[list[int]] = []
+
+    def fill(prefix: list[int], left: int) -> None:
+        if len(prefix) == parts - 1:
+            rows.append(prefix + [left])
+            return
+        for k in range(left + 1):
+            fill(prefix + [k], left - k)
+
+    fill([], n_agents)
+    return np.array(rows, dtype=np.int64)
