@@ -36,7 +36,6 @@ class NavigationFields:
         self.eager = len(grid.reach) <= EAGER_LIMIT or centroids is None
         self._centroids, self._radii = centroids, radii
         rows, cols = grid.shape
-        self._cols = cols
         passable = grid.passable
         padded = np.zeros((rows + 2, cols + 2), dtype=bool)
         padded[1:-1, 1:-1] = passable

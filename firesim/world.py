@@ -14,7 +14,7 @@ import numpy as np
 import yaml
 
 from firesim import geometry
-from learner.inputs import Fields, InputError, atomic_write_text, finite_number, positive_number, read_yaml
+from learner.inputs import Fields, atomic_write_text, finite_number, positive_number, read_yaml
 
 WORLD_VERSION = 1
 
@@ -242,12 +242,5 @@ def _polygon(value) -> np.ndarray:
     return points
 
 
-def load_world_or_generate(spec: str, n_buildings: int, rng: np.random.Generator) -> World:
-    """`random` generates a town; anything else is a world file."""
-    if spec == "random":
-        return generate_world(n_buildings, rng)
-    return load_world(spec)
-
-
 __all__ = ["Building", "World", "TownLayout", "generate_world", "load_world", "save_world",
-           "world_from_dict", "world_to_dict", "load_world_or_generate", "InputError"]
+           "world_from_dict", "world_to_dict"]
