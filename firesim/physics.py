@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pymunk
+from pymunk import batch
 from pymunk.autogeometry import convex_decomposition
 
 from firesim import geometry
@@ -38,14 +39,32 @@ class ResponderPhysics:
             shape.collision_type = _AGENT
             self.space.add(body, shape)
             self.bodies.append(body)
+        # pymunk's batch API sets and reads every body in one call; it walks the bodies in the
+        # space's own order, which must be ours (checked once, else we fall back to one by one).
+        ids = batch.Buffer()
+        batch.get_space_bodies(self.space, batch.BodyFields.BODY_ID, ids)
+        order = list(memoryview(ids.int_buf()).cast("P"))[: len(self.bodies)]
+        self._batched = order == [b.id for b in self.bodies]
+        self._velocity = np.zeros((len(self.bodies), 2))
+        self._velocity_buffer = batch.Buffer()
+        self._velocity_buffer.set_float_buf(self._velocity)
+        self._position_buffer = batch.Buffer()
 
     def positions(self) -> np.ndarray:
+        if self._batched:
+            self._position_buffer.clear()
+            batch.get_space_bodies(self.space, batch.BodyFields.POSITION, self._position_buffer)
+            flat = np.frombuffer(self._position_buffer.float_buf(), dtype=np.float64)
+            return flat[: 2 * len(self.bodies)].reshape(-1, 2).copy()
         return np.array([tuple(b.position) for b in self.bodies], dtype=np.float64).reshape(-1, 2)
 
     def step(self, velocities: np.ndarray, dt: float) -> None:
-        for body, (vx, vy) in zip(self.bodies, velocities.tolist(), strict=True):
-            body.velocity = (vx, vy)
-            body.angular_velocity = 0.0
+        if self._batched:
+            self._velocity[:] = velocities
+            batch.set_space_bodies(self.space, batch.BodyFields.VELOCITY, self._velocity_buffer)
+        else:
+            for body, (vx, vy) in zip(self.bodies, velocities.tolist(), strict=True):
+                body.velocity = (vx, vy)
         self.space.step(dt)
 
 
