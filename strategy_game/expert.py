@@ -33,6 +33,10 @@ class BestResponse:
     def allocate(self, advantages: np.ndarray, opponent: Opponent,
                  rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         theirs = [checked_allocation(opponent, advantages, self.params.n_agents, rng) for _ in range(self.samples)]
-        best = self.options[int(np.argmax(self.expected_scores(advantages, theirs)))]
         p = self.params.passages
+        # Exact ties are common (against an all-offense opponent every attacker scores wherever it
+        # goes); break them the same way every time, offense towards the stronger passages and
+        # defense towards the weaker, so the demonstrations are consistent enough to learn from.
+        tie_break = 1e-6 * (self.options[:, :p] @ advantages - self.options[:, p:] @ advantages)
+        best = self.options[int(np.argmax(self.expected_scores(advantages, theirs) + tie_break))]
         return best[:p].copy(), best[p:].copy()

@@ -1,0 +1,70 @@
+"""Task features for the game's market (DESIGN §5).
+
+Tasks are (passage, role) pairs: index p is offense in passage p, index P + p defense in it.
+Agents are auctioned one at a time; before each auction every task is described by what the
+allocation would look like if this agent went there, so that statistics of the allocation so
+far (mean and variance of agents per task, tasks used, offense and defense shares) differ
+between tasks and can steer the choice.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+FEATURE_NAMES = (
+    "advantage", "rank_lowest", "rank_middle", "rank_highest", "offense", "defense",
+    "offense_x_lowest", "offense_x_highest", "defense_x_lowest", "defense_x_highest",
+    "offense_x_advantage", "defense_x_advantage", "agents_here", "task_empty", "mean_per_task",
+    "variance_per_task", "tasks_used", "offense_share", "defense_share", "defense_x_agents_here",
+    "defense_x_advantage_x_agents_here", "offense_x_agents_here", "constant",
+)
+
+
+def task_features(advantages: np.ndarray, counts: np.ndarray, n_agents: int) -> np.ndarray:
+    """(2P, d) features of each task for the next agent, given `counts` (2P,) placed so far."""
+    p = len(advantages)
+    rank = np.argsort(np.argsort(advantages, kind="stable"), kind="stable")  # 0 = lowest
+    lowest, highest = rank == 0, rank == p - 1
+    middle = ~lowest & ~highest
+    offense = np.r_[np.ones(p), np.zeros(p)]
+    defense = 1.0 - offense
+    tile = np.r_
+    after = counts[None, :] + np.eye(2 * p)  # the allocation if the agent took task k (row k)
+    placed = after.sum(axis=1)
+    values = np.column_stack([
+        tile[advantages, advantages],
+        tile[lowest, lowest], tile[middle, middle], tile[highest, highest],
+        offense, defense,
+        offense * tile[lowest, lowest], offense * tile[highest, highest],
+        defense * tile[lowest, lowest], defense * tile[highest, highest],
+        offense * tile[advantages, advantages], defense * tile[advantages, advantages],
+        (counts + 1) / n_agents, (counts == 0).astype(float),
+        after.mean(axis=1) / n_agents, after.var(axis=1) / n_agents,
+        (after > 0).mean(axis=1), after[:, :p].sum(axis=1) / placed, after[:, p:].sum(axis=1) / placed,
+        defense * (counts + 1) / n_agents, defense * tile[advantages, advantages] * (counts + 1) / n_agents,
+        offense * (counts + 1) / n_agents,
+        np.ones(2 * p),
+    ])
+    return values.astype(float)
+
+
+def placement_order(offense: np.ndarray, defense: np.ndarray, advantages: np.ndarray) -> list[int]:
+    """The demonstrated allocation as a sequence of task indices, in a consistent order:
+    defenders first, from the lowest advantage up, then offense from the highest down."""
+    p = len(advantages)
+    up = np.argsort(advantages, kind="stable")
+    order: list[int] = []
+    for passage in up:
+        order += [p + int(passage)] * int(defense[passage])
+    for passage in up[::-1]:
+        order += [int(passage)] * int(offense[passage])
+    return order
+
+
+def market_allocation(weights: np.ndarray, advantages: np.ndarray, n_agents: int) -> tuple[np.ndarray, np.ndarray]:
+    """The market steered by bias = features @ weights: agents auctioned one at a time."""
+    p = len(advantages)
+    counts = np.zeros(2 * p, dtype=np.int64)
+    for _ in range(n_agents):
+        counts[int(np.argmax(task_features(advantages, counts, n_agents) @ weights))] += 1
+    return counts[:p], counts[p:]
