@@ -1,5 +1,4 @@
-"""The `strategy-game` command line. Built so far: the rules, the opponents, the best-response
-expert and `bench`; the learned counter-strategies (train, compare, play, run, demo) are to come."""
+"""The `strategy-game` command line (DESIGN §3.4)."""
 
 from __future__ import annotations
 
@@ -7,23 +6,316 @@ import argparse
 import json
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
+from firesim.cli import _Parser, positive_int, rrd_path, seed_int, yaml_out
+from learner.inputs import InputError
+
+PROG = "strategy-game"
+STRATEGY_HELP = "expert (best response), best_tuned, default (everyone attacks, evenly) or a policy file"
+PAPER = {"sneaky": {"best_tuned": (-0.075, -5, 3), "learned": (1.11, -2, 7)},
+         "blitz": {"best_tuned": (-0.28, -4, 3), "learned": (0.29, -1, 2)}}
+
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="strategy-game",
-        description="The adversarial strategy game of Duvallet & Stentz (2010): two teams put agents on offense or "
-                    "defense in passages of differing advantage. So far: the rules, the blitz and sneaky opponents, "
-                    "the best-response expert and a benchmark; learning comes next.")
-    commands = parser.add_subparsers(dest="command", metavar="COMMAND")
+    parser = _Parser(prog=PROG, description="The adversarial strategy game of Duvallet & Stentz (2010): two teams "
+                                            "put agents on offense or defense in passages of differing advantage; "
+                                            "a market learns to counter an opponent from demonstrations.")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     commands.required = True
+    opponent_help = "blitz, sneaky or MODULE:NAME (a callable returning an opponent, importable from here)"
+
+    run = commands.add_parser("run", help="play one game", description="Play one game against an opponent.")
+    run.add_argument("--opponent", required=True, help=opponent_help)
+    run.add_argument("--policy", default="expert", help=STRATEGY_HELP + " (default expert)")
+    run.add_argument("--seed", type=seed_int, default=0)
+    run.add_argument("--record", type=rrd_path, metavar="OUT.rrd", help="a rerun recording of the game")
+    run.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    run.set_defaults(handler=command_run)
+
+    play = commands.add_parser("play", help="play games yourself, recorded as demonstrations",
+                               description="Play games in the terminal: see the advantages, choose your allocation, "
+                                           "see the opponent's and the score; each game is appended to --out.")
+    play.add_argument("--opponent", required=True, help=opponent_help)
+    play.add_argument("--out", type=yaml_out, required=True, metavar="DEMOS.yaml")
+    play.add_argument("--seed", type=seed_int, default=0)
+    play.set_defaults(handler=command_play)
+
+    demos = commands.add_parser("demos", help="record demonstrations")
+    kinds = demos.add_subparsers(dest="demos_command", metavar="KIND", parser_class=_Parser)
+    kinds.required = True
+    expert = kinds.add_parser("expert", help="the expert's best responses",
+                              description="Record the expert's best response in COUNT games, with placement order.")
+    expert.add_argument("--opponent", required=True, help=opponent_help)
+    expert.add_argument("--count", type=positive_int, default=16)
+    expert.add_argument("--seed", type=seed_int, default=0)
+    expert.add_argument("--out", type=yaml_out, required=True, metavar="DEMOS.yaml")
+    expert.set_defaults(handler=command_demos_expert)
+
+    train = commands.add_parser("train", help="learn a counter-strategy (sequential MMP)",
+                                description="Learn the market's bias from game demonstrations.")
+    train.add_argument("--demos", required=True, metavar="DEMOS.yaml")
+    train.add_argument("--iterations", type=positive_int, default=500)
+    train.add_argument("--out", type=yaml_out, required=True, metavar="POLICY.yaml")
+    train.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    train.set_defaults(handler=command_train)
+
+    compare = commands.add_parser("compare", help="learned, best tuned, expert and default on the same games",
+                                  description="Play every strategy against the opponent on the same games.")
+    compare.add_argument("--opponent", required=True, help=opponent_help)
+    compare.add_argument("--policy", required=True, metavar="POLICY.yaml", help="the learned policy")
+    compare.add_argument("--trials", type=positive_int, default=200)
+    compare.add_argument("--seed", type=seed_int, default=0)
+    compare.add_argument("--out", type=Path, required=True, metavar="DIR")
+    compare.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    compare.set_defaults(handler=command_compare)
+
+    demo = commands.add_parser("demo", help="the paper's Table I: train against both opponents and compare",
+                               description="From 16 expert demonstrations per opponent, learn counter-strategies, "
+                                           "compare over 200 games and print Table I beside the paper's.")
+    demo.add_argument("--out", type=Path, default=Path("recordings"), metavar="DIR")
+    demo.add_argument("--seed", type=seed_int, default=2010)
+    demo.set_defaults(handler=command_demo)
+
     bench = commands.add_parser("bench", help="measure speed", description="Headless games per second "
                                 "(vectorised) and the expert's time per decision.")
     bench.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     bench.set_defaults(handler=command_bench)
     return parser
+
+
+def resolve_player(spec: str, opponent, exclude: str | None):
+    from learner.policy import LinearPolicy
+    from strategy_game.evaluation import ExpertPlayer
+    from strategy_game.features import FEATURE_NAMES
+    from strategy_game.learning import LearnedPlayer
+    from strategy_game.strategies import DEFAULT, tune
+
+    if spec == "expert":
+        return ExpertPlayer(opponent)
+    if spec == "best_tuned":
+        return tune(exclude=exclude)[0]
+    if spec == "default":
+        return DEFAULT
+    return LearnedPlayer(LinearPolicy.load(spec, domain="strategy_game", known_features=FEATURE_NAMES),
+                         name=Path(spec).stem)
+
+
+def command_run(args: argparse.Namespace) -> int:
+    from strategy_game.opponents import checked_allocation, resolve_opponent
+    from strategy_game.recording import matchups, record_game
+    from strategy_game.rules import GameParams, draw_advantages, offense_chance
+
+    opponent = resolve_opponent(args.opponent)
+    player = resolve_player(args.policy, opponent, exclude=args.opponent)
+    params = GameParams()
+    game_seed, opponent_seed, matchup_seed = np.random.SeedSequence(args.seed).spawn(3)
+    advantages = draw_advantages(np.random.default_rng(game_seed), 1, params)[0]
+    theirs = checked_allocation(opponent, advantages, params.n_agents, np.random.default_rng(opponent_seed))
+    ours = tuple(np.asarray(x) for x in player.allocate(advantages, params.n_agents, None))
+    chance = offense_chance(advantages, params)
+    name = args.policy if args.policy in ("expert", "best_tuned", "default") else Path(args.policy).stem
+    if args.record:
+        score = record_game(args.record, advantages, ours, theirs, chance, np.random.default_rng(matchup_seed),
+                            (name, args.opponent))
+    else:
+        rng = np.random.default_rng(matchup_seed)
+        points = []
+        for attack, guard in ((ours[0], theirs[1]), (theirs[0], ours[1])):
+            total = 0
+            for k in range(len(advantages)):
+                results = matchups(int(attack[k]), int(guard[k]), chance[k], rng)
+                total += int(attack[k]) - results.count(False) if guard[k] - results.count(True) <= 0 else 0
+            points.append(total)
+        score = points[0] - points[1]
+    result = {"opponent": args.opponent, "policy": name, "seed": args.seed,
+              "advantages": [round(float(a), 4) for a in advantages],
+              "ours": {"offense": ours[0].tolist(), "defense": ours[1].tolist()},
+              "theirs": {"offense": theirs[0].tolist(), "defense": theirs[1].tolist()}, "score": int(score)}
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"advantages {result['advantages']}\n{name}: offense {result['ours']['offense']}, defense "
+              f"{result['ours']['defense']}\n{args.opponent}: offense {result['theirs']['offense']}, defense "
+              f"{result['theirs']['defense']}\nscore {score:+d}"
+              + (f"; recording {args.record}" if args.record else ""))
+    return 0
+
+
+def command_play(args: argparse.Namespace) -> int:
+    from strategy_game.demos import GameDemonstration, load_game_demos, save_game_demos
+    from strategy_game.features import placement_order
+    from strategy_game.opponents import checked_allocation, resolve_opponent
+    from strategy_game.rules import GameParams, draw_advantages, play
+
+    opponent = resolve_opponent(args.opponent)
+    params = GameParams()
+    demos = load_game_demos(args.out)[1] if args.out.exists() else []
+    rng = np.random.default_rng(args.seed)
+    played = 0
+    print(f"You have {params.n_agents} agents and {params.passages} passages. Type counts separated by spaces; "
+          "an empty line or Ctrl-D ends the session.")
+    advantages = None
+    while True:
+        if advantages is None:
+            advantages = draw_advantages(rng, 1, params)[0]
+        shown = "  ".join(f"passage {k}: {a:.2f}" for k, a in enumerate(advantages))
+        print(f"\ngame {played + 1}: advantages {shown}")
+        ours = []
+        for role in ("offense", "defense"):
+            while True:
+                try:
+                    line = input(f"  {role} per passage: ").strip()
+                except EOFError:
+                    line = ""
+                if not line:
+                    print(f"{played} game(s) recorded in {args.out}")
+                    return 0
+                try:
+                    counts = np.array([int(x) for x in line.split()])
+                except ValueError:
+                    counts = np.array([-1])
+                if len(counts) != params.passages or (counts < 0).any():
+                    print(f"  expected {params.passages} whole numbers >= 0")
+                    continue
+                ours.append(counts)
+                break
+        if ours[0].sum() + ours[1].sum() != params.n_agents:
+            print(f"  that places {ours[0].sum() + ours[1].sum()} agents, not {params.n_agents}; this game again")
+            continue
+        theirs = checked_allocation(opponent, advantages, params.n_agents, rng)
+        score = play((ours[0][None], ours[1][None]), (theirs[0][None], theirs[1][None]), advantages[None], rng)[0]
+        print(f"  {args.opponent}: offense {theirs[0].tolist()}, defense {theirs[1].tolist()}; your score {score:+d}")
+        demos.append(GameDemonstration(advantages, ours[0], ours[1], placement_order(ours[0], ours[1], advantages)))
+        save_game_demos(args.out, args.opponent, demos)
+        played += 1
+        advantages = None
+
+
+def command_demos_expert(args: argparse.Namespace) -> int:
+    from strategy_game.demos import GameDemonstration, save_game_demos
+    from strategy_game.evaluation import ExpertPlayer
+    from strategy_game.features import placement_order
+    from strategy_game.opponents import resolve_opponent
+    from strategy_game.rules import GameParams, draw_advantages
+
+    opponent = resolve_opponent(args.opponent)
+    params = GameParams()
+    expert = ExpertPlayer(opponent, params)
+    demos = []
+    for advantages in draw_advantages(np.random.default_rng(args.seed), args.count, params):
+        offense, defense = expert.allocate(advantages, params.n_agents)
+        demos.append(GameDemonstration(advantages, offense, defense, placement_order(offense, defense, advantages)))
+    save_game_demos(args.out, args.opponent, demos)
+    print(f"{len(demos)} expert demonstrations against {args.opponent} written to {args.out}")
+    return 0
+
+
+def command_train(args: argparse.Namespace) -> int:
+    from strategy_game.demos import load_game_demos
+    from strategy_game.learning import train
+
+    opponent, demos = load_game_demos(args.demos)
+    start = time.perf_counter()
+    policy, planner = train(demos, args.iterations)
+    policy = type(policy)(policy.domain, policy.feature_names, policy.weights,
+                          dict(policy.training, opponent=opponent, demonstrations=str(args.demos)))
+    policy.save(args.out)
+    result = {"iterations": args.iterations, "final_objective": planner.final_objective_,
+              "train_agreement": planner.train_agreement_, "weights": policy.weights_by_name(),
+              "examples": len(demos), "seconds": time.perf_counter() - start, "out": str(args.out)}
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"trained on {len(demos)} games in {result['seconds']:.2f} s: reproduces "
+              f"{planner.train_agreement_:.0%} of the demonstrated placements; policy written to {args.out}")
+    return 0
+
+
+def run_comparison(opponent_name: str, policy_path: str, trials: int, seed: int, out: Path) -> dict:
+    from strategy_game.evaluation import play_games, summarise, write_results
+    from strategy_game.opponents import resolve_opponent
+
+    opponent = resolve_opponent(opponent_name)
+    players = {name: resolve_player(spec, opponent, exclude=opponent_name)
+               for name, spec in (("learned", policy_path), ("best_tuned", "best_tuned"), ("expert", "expert"),
+                                  ("default", "default"))}
+    advantages, theirs, scores = play_games(opponent, players, trials, seed)
+    summary = summarise(opponent_name, scores, seed)
+    summary["best_tuned_strategy"] = players["best_tuned"].name
+    write_results(out, summary, advantages, theirs, scores)
+    return summary
+
+
+def command_compare(args: argparse.Namespace) -> int:
+    summary = run_comparison(args.opponent, args.policy, args.trials, args.seed, args.out)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(table(summary))
+    return 0
+
+
+def table(summary: dict) -> str:
+    paper = PAPER.get(summary["opponent"], {})
+    lines = [f"against {summary['opponent']}, {summary['trials']} games (best tuned: {summary['best_tuned_strategy']})",
+             f"  {'strategy':<12} {'mean':>7} {'min':>4} {'max':>4}   {'paper mean':>10} {'min':>4} {'max':>4}"]
+    for row in summary["rows"]:
+        ref = paper.get(row["strategy"])
+        theirs = f"{ref[0]:>10.3g} {ref[1]:>4} {ref[2]:>4}" if ref else f"{'':>10} {'':>4} {'':>4}"
+        lines.append(f"  {row['strategy']:<12} {row['mean']:>7.2f} {row['min']:>4} {row['max']:>4}   {theirs}")
+    test = summary.get("learned_vs_best_tuned")
+    if test:
+        lines.append(f"  learned - best tuned: {test['mean_difference']:+.2f} per game (wins {test['wins']}, "
+                     f"losses {test['losses']}), Wilcoxon p = {test['p_value']:.2g}")
+    return "\n".join(lines)
+
+
+def command_demo(args: argparse.Namespace) -> int:
+    from strategy_game.demos import GameDemonstration
+    from strategy_game.evaluation import ExpertPlayer
+    from strategy_game.features import placement_order
+    from strategy_game.learning import train
+    from strategy_game.opponents import resolve_opponent
+    from strategy_game.recording import record_game
+    from strategy_game.rules import GameParams, draw_advantages, offense_chance
+
+    params = GameParams()
+    folder = args.out / "strategy_game_demo"
+    folder.mkdir(parents=True, exist_ok=True)
+    for k, name in enumerate(("sneaky", "blitz")):
+        opponent = resolve_opponent(name)
+        expert = ExpertPlayer(opponent, params)
+        demos = []
+        for advantages in draw_advantages(np.random.default_rng([args.seed, k, 0]), 16, params):
+            o, d = expert.allocate(advantages, params.n_agents)
+            demos.append(GameDemonstration(advantages, o, d, placement_order(o, d, advantages)))
+        policy, planner = train(demos, 500)
+        policy_path = folder / f"learned_vs_{name}.yaml"
+        policy.save(policy_path)
+        summary = run_comparison(name, str(policy_path), 200, args.seed + k, folder / name)
+        print(f"trained on 16 expert games against {name} (reproduces {planner.train_agreement_:.0%} of the "
+              f"placements)\n{table(summary)}\n")
+    from strategy_game.expert import BestResponse
+
+    opponent = resolve_opponent("blitz")
+    player = resolve_player(str(folder / "learned_vs_blitz.yaml"), opponent, "blitz")
+    rng = np.random.default_rng(args.seed)
+    pricer = BestResponse(params)
+    index = {tuple(row): i for i, row in enumerate(pricer.options)}
+
+    def expected(a: np.ndarray) -> float:  # the learned strategy's exact expected score in a game
+        return pricer.expected_scores(a, [opponent.allocate(a, params.n_agents, rng)])[
+            index[tuple(np.concatenate(player.allocate(a, params.n_agents)))]]
+
+    advantages = max(draw_advantages(rng, 20, params), key=expected)  # a telling game: where defense pays
+    recording = args.out / "strategy_game_demo.rrd"
+    record_game(recording, advantages, player.allocate(advantages, params.n_agents), opponent.allocate(
+        advantages, params.n_agents, rng), offense_chance(advantages, params), rng, ("learned", "blitz"))
+    print(f"results in {folder}/; a game of the learned strategy against blitz: {recording}")
+    return 0
 
 
 def command_bench(args: argparse.Namespace) -> int:
@@ -54,7 +346,15 @@ def command_bench(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    return args.handler(args)
+    command = " ".join(x for x in (args.command, getattr(args, "demos_command", None)) if x)
+    try:
+        return args.handler(args)
+    except InputError as exc:
+        print(f"{PROG} {command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"\n{PROG} {command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

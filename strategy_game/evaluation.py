@@ -1,0 +1,75 @@
+"""Comparing counter-strategies on the same games (common random numbers).
+
+Every strategy meets the opponent in the same games: the same advantages, the same opponent
+allocations, and the same matchup draws (the resolution generator restarts from one seed for
+each strategy), so differences between rows are the strategies'.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+from learner.inputs import atomic_write_text
+from strategy_game.expert import BestResponse
+from strategy_game.opponents import Opponent, checked_allocation
+from strategy_game.rules import GameParams, draw_advantages, play
+
+
+class ExpertPlayer:
+    """The best response to a known opponent, as a player."""
+
+    name = "expert"
+
+    def __init__(self, opponent: Opponent, params: GameParams = GameParams()) -> None:
+        self.opponent, self.expert = opponent, BestResponse(params)
+
+    def allocate(self, advantages, n_agents, rng=None):
+        return self.expert.allocate(advantages, self.opponent, np.random.default_rng(0))
+
+
+def play_games(opponent: Opponent, players: dict, games: int, seed: int,
+               params: GameParams = GameParams()) -> tuple[np.ndarray, list, dict[str, np.ndarray]]:
+    """Scores of each player over the same `games` games: (advantages, their allocations, scores)."""
+    advantage_seed, opponent_seed, matchup_seed = np.random.SeedSequence(seed).spawn(3)
+    advantages = draw_advantages(np.random.default_rng(advantage_seed), games, params)
+    opponent_rng = np.random.default_rng(opponent_seed)
+    theirs = [checked_allocation(opponent, a, params.n_agents, opponent_rng) for a in advantages]
+    their_offense = np.array([t[0] for t in theirs])
+    their_defense = np.array([t[1] for t in theirs])
+    scores = {}
+    for name, player in players.items():
+        ours = [player.allocate(a, params.n_agents, None) for a in advantages]
+        our_offense = np.array([o for o, _ in ours])
+        our_defense = np.array([d for _, d in ours])
+        scores[name] = play((our_offense, our_defense), (their_offense, their_defense), advantages,
+                            np.random.default_rng(matchup_seed), params)
+    return advantages, theirs, scores
+
+
+def summarise(opponent: str, scores: dict[str, np.ndarray], seed: int) -> dict:
+    rows = [{"strategy": name, "mean": float(s.mean()), "min": int(s.min()), "max": int(s.max())}
+            for name, s in scores.items()]
+    summary = {"opponent": opponent, "trials": len(next(iter(scores.values()))), "seed": seed, "rows": rows}
+    if "learned" in scores and "best_tuned" in scores:
+        difference = scores["learned"] - scores["best_tuned"]
+        nonzero = difference[difference != 0]
+        summary["learned_vs_best_tuned"] = {
+            "mean_difference": float(difference.mean()), "wins": int((difference > 0).sum()),
+            "losses": int((difference < 0).sum()), "ties": int((difference == 0).sum()),
+            "p_value": float(stats.wilcoxon(nonzero).pvalue) if nonzero.size else 1.0}
+    return summary
+
+
+def write_results(out: Path, summary: dict, advantages: np.ndarray, theirs: list, scores: dict) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    lines = []
+    for g, a in enumerate(advantages):
+        lines.append(json.dumps({"game": g, "advantages": [round(float(x), 6) for x in a],
+                                 "opponent": {"offense": theirs[g][0].tolist(), "defense": theirs[g][1].tolist()},
+                                 "scores": {name: int(s[g]) for name, s in scores.items()}}))
+    atomic_write_text(out / "games.jsonl", "\n".join(lines) + "\n")
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))

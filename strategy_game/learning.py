@@ -1,0 +1,47 @@
+"""Learning counter-strategies: sequential MMP on standardised features, and the learned player.
+
+Features are standardised over the demonstrations' steps before training (so one step size
+suits them all), and the weights are mapped back to the raw features afterwards: a bias of
+w·(f − mean)/sd differs from (w/sd)·f by the same amount for every task, so the auction
+chooses alike and the policy file stores plain weights on plain features.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from learner.mmp import MaxMarginPlanner
+from learner.policy import LinearPolicy
+from learner.sequential import SequentialExample
+from strategy_game.demos import GameDemonstration, feature_path
+from strategy_game.features import FEATURE_NAMES, market_allocation
+
+TRAINING = {"regularization": 0.01, "step_size": 0.1, "schedule": "constant", "loss_scale": 1.0}
+
+
+def train(demos: list[GameDemonstration], iterations: int = 500, on_iteration=None,
+          **settings) -> tuple[LinearPolicy, MaxMarginPlanner]:
+    chosen = dict(TRAINING, **settings)
+    paths = [feature_path(d) for d in demos]
+    flat = np.concatenate([p.reshape(-1, len(FEATURE_NAMES)) for p in paths])
+    mean, sd = flat.mean(axis=0), flat.std(axis=0)
+    sd[sd < 1e-9] = 1.0
+    examples = [SequentialExample((p - mean) / sd, np.array(d.order)) for p, d in zip(paths, demos, strict=True)]
+    planner = MaxMarginPlanner(iterations=iterations, **chosen).fit(examples, on_iteration=on_iteration)
+    policy = LinearPolicy("strategy_game", FEATURE_NAMES, planner.weights_ / sd,
+                          dict(chosen, iterations=iterations, examples=len(demos),
+                               train_agreement=round(planner.train_agreement_, 4)))
+    return policy, planner
+
+
+class LearnedPlayer:
+    """Allocates by the market steered by a learned policy (agents auctioned one at a time)."""
+
+    def __init__(self, policy: LinearPolicy, name: str = "learned") -> None:
+        self.policy, self.name = policy, name
+        order = [FEATURE_NAMES.index(n) for n in policy.feature_names]
+        self.weights = np.zeros(len(FEATURE_NAMES))
+        self.weights[order] = policy.weights
+
+    def allocate(self, advantages: np.ndarray, n_agents: int, rng=None) -> tuple[np.ndarray, np.ndarray]:
+        return market_allocation(self.weights, advantages, n_agents)

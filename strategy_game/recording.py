@@ -1,0 +1,121 @@
+"""Watching a game in rerun: bases, passages, agents running down them as pymunk bodies.
+
+The outcome is the game's own seeded process: each passage's matchups are drawn first, in
+order, and the physics only plays them out where the two sides meet. The only game module
+that imports rerun.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pymunk
+import rerun as rr
+import rerun.blueprint as rrb
+
+LANE_LENGTH, LANE_GAP, SPEED = 100.0, 20.0, 10.0  # metres, metres, metres per second
+OURS, THEIRS = (66, 165, 245), (239, 83, 80)
+
+
+def matchups(offense: int, defense: int, chance: float, rng: np.random.Generator) -> list[bool]:
+    """The matchups of one passage in order: True where the offense wins."""
+    results = []
+    while offense > 0 and defense > 0:
+        won = bool(rng.random() < chance)
+        results.append(won)
+        defense -= won
+        offense -= not won
+    return results
+
+
+def blueprint() -> rrb.Blueprint:
+    return rrb.Blueprint(rrb.Horizontal(
+        rrb.Spatial2DView(origin="game/field", name="passages"),
+        rrb.Vertical(rrb.TimeSeriesView(origin="game/score", name="points (and our score, the difference)"),
+                     rrb.TextLogView(origin="game/events", name="events")),
+        column_shares=[3, 2]), rrb.TimePanel(state="collapsed", timeline="tick", play_state="following"),
+        collapse_panels=True)
+
+
+def record_game(path: Path, advantages: np.ndarray, ours: tuple, theirs: tuple, chance: np.ndarray,
+                rng: np.random.Generator, names: tuple[str, str]) -> int:
+    """Play one game out in physics and write it to `path`; returns our score."""
+    stream = rr.RecordingStream("strategy_game", make_default=False, make_thread_default=False)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    stream.save(str(path), default_blueprint=blueprint())
+    p = len(advantages)
+    space = pymunk.Space()
+    lanes = [LANE_GAP * (k + 1) for k in range(p)]
+    stream.log("game/field/passages", rr.LineStrips2D([[[0, y], [LANE_LENGTH, y]] for y in lanes],
+                                                      labels=[f"passage {k}: advantage {a:.2f}"
+                                                              for k, a in enumerate(advantages)],
+                                                      radii=0.4, colors=[(120, 120, 120)]), static=True)
+    stream.log("game/field/bases", rr.Boxes2D(centers=[[-5, LANE_GAP * (p + 1) / 2], [LANE_LENGTH + 5,
+                                                                                        LANE_GAP * (p + 1) / 2]],
+                                              sizes=[[6, LANE_GAP * p], [6, LANE_GAP * p]],
+                                              labels=[names[0], names[1]], colors=[OURS, THEIRS]), static=True)
+    agents = []  # [body, team, passage, role]
+    for team, (offense, defense), direction in ((0, ours, 1.0), (1, theirs, -1.0)):
+        home = 0.0 if team == 0 else LANE_LENGTH
+        for k in range(p):
+            for role, count in (("offense", offense[k]), ("defense", defense[k])):
+                for i in range(int(count)):
+                    body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+                    x = home + direction * (12.0 if role == "defense" else 2.0 + i)
+                    body.position = (x, lanes[k] + (i - count / 2) * 0.8)
+                    space.add(body)
+                    agents.append([body, team, k, role])
+    stream.log("game/events", rr.TextLog(f"{names[0]}: offense {list(map(int, ours[0]))}, defense "
+                                         f"{list(map(int, ours[1]))}; {names[1]}: offense {list(map(int, theirs[0]))}, "
+                                         f"defense {list(map(int, theirs[1]))}"), static=True)
+    plans = {(team, k): matchups(int((ours, theirs)[team][0][k]), int((theirs, ours)[team][1][k]), chance[k], rng)
+             for team in (0, 1) for k in range(p)}
+    points = [0, 0]
+    for tick in range(40):
+        stream.set_time("tick", sequence=tick)
+        for body, team, _, role in agents:
+            if role == "offense":
+                body.velocity = (SPEED * (1 if team == 0 else -1), 0.0)
+        space.step(1.0)
+        for team in (0, 1):
+            for k in range(p):
+                attackers = [a for a in agents if a[1] == team and a[2] == k and a[3] == "offense"]
+                guards = [a for a in agents if a[1] != team and a[2] == k and a[3] == "defense"]
+                front = max((a[0].position.x * (1 if team == 0 else -1) for a in attackers), default=None)
+                guard_x = (LANE_LENGTH - 12.0) if team == 0 else 12.0
+                reached = front is not None and front >= guard_x * (1 if team == 0 else -1)
+                if reached and guards and plans[(team, k)]:
+                    won = plans[(team, k)].pop(0)
+                    loser = guards[0] if won else attackers[0]
+                    agents.remove(loser)
+                    space.remove(loser[0])
+                    stream.log("game/events", rr.TextLog(f"passage {k}: {names[team]} attacker "
+                                                         f"{'beats' if won else 'loses to'} a defender"))
+                for a in attackers:
+                    if a in agents and a[0].position.x * (1 if team == 0 else -1) >= \
+                            (LANE_LENGTH if team == 0 else 0.0) * (1 if team == 0 else -1):
+                        if not [g for g in agents if g[1] != team and g[2] == k and g[3] == "defense"]:
+                            points[team] += 1
+                            agents.remove(a)
+                            space.remove(a[0])
+                            stream.log("game/events", rr.TextLog(f"passage {k}: {names[team]} scores"))
+        for body, team, k, role in agents:
+            if role == "offense" and guards_ahead(agents, body, team, k):
+                body.velocity = (0.0, 0.0)
+        positions = np.array([tuple(a[0].position) for a in agents]).reshape(-1, 2)
+        colours = [OURS if a[1] == 0 else THEIRS for a in agents]
+        stream.log("game/field/agents", rr.Points2D(positions, radii=0.8, colors=colours))
+        stream.log(f"game/score/{names[0]}", rr.Scalars(float(points[0])))
+        stream.log(f"game/score/{names[1]}", rr.Scalars(float(points[1])))
+        stream.log("game/score/difference", rr.Scalars(float(points[0] - points[1])))
+    stream.flush()
+    stream.disconnect()
+    return points[0] - points[1]
+
+
+def guards_ahead(agents: list, body, team: int, k: int) -> bool:
+    """An attacker waits at the defenders' line while defenders remain there."""
+    guard_x = (LANE_LENGTH - 12.0) if team == 0 else 12.0
+    at_line = body.position.x >= guard_x if team == 0 else body.position.x <= guard_x
+    return at_line and any(g[1] != team and g[2] == k and g[3] == "defense" for g in agents)
