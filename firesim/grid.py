@@ -35,16 +35,15 @@ class Grid:
         rows, cols = np.divmod(flat, self.shape[1])
         return np.column_stack([(cols + 0.5) * self.cell, (rows + 0.5) * self.cell])
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_last_cell", np.array([self.shape[1] - 1, self.shape[0] - 1]))
+        object.__setattr__(self, "_row_stride", np.array([1, self.shape[1]]))
+
     def flat_index(self, points: np.ndarray) -> np.ndarray:
         """The cell under each (n, 2) point; points outside the grid map to its edge cells."""
         index = (points * (1.0 / self.cell)).astype(np.int64)
-        np.maximum(index, 0, out=index)
-        np.minimum(index, self._last_cell, out=index)
-        return index[:, 1] * self.shape[1] + index[:, 0]
-
-    @property
-    def _last_cell(self) -> np.ndarray:
-        return np.array([self.shape[1] - 1, self.shape[0] - 1])
+        np.clip(index, 0, self._last_cell, out=index)
+        return index @ self._row_stride
 
 
 def rasterise(world: World, cell: float, agent_radius: float, reach: float) -> Grid:

@@ -38,9 +38,14 @@ def sequential_auction(profits: np.ndarray, capacity: int | np.ndarray = 1) -> A
     n_agents, n_tasks = profits.shape
     if n_agents == 0 or n_tasks == 0:
         return Assignment(np.full(n_agents, UNASSIGNED, dtype=np.int64), 0.0)
-    remaining = np.broadcast_to(np.asarray(capacity, dtype=np.int64), (n_tasks,)).copy()
-    if (remaining < 0).any():
-        raise ValueError("capacity must be non-negative")
+    if isinstance(capacity, (int, np.integer)):
+        if capacity < 0:
+            raise ValueError("capacity must be non-negative")
+        remaining = np.full(n_tasks, capacity, dtype=np.int64)
+    else:
+        remaining = np.broadcast_to(np.asarray(capacity, dtype=np.int64), (n_tasks,)).copy()
+        if (remaining < 0).any():
+            raise ValueError("capacity must be non-negative")
     if profits.size <= _SORTED_UP_TO:
         return _auction_sorted(profits, remaining)
     return _auction_rowwise(profits, remaining)
