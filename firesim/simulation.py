@@ -132,7 +132,7 @@ class Simulation:
 
     def price(self) -> TaskMarket:
         """The tasks of this tick, their features and the fixed part of every profit."""
-        exact = None if self.navigation.eager else self.burning[self.tasks] | np.isin(self.tasks, self.targets)
+        exact = None if self.navigation.eager else self.burning[self.tasks]
         return price_tasks(self.grid, self.navigation, self.featurizer, self.tasks, self.burning, self.health,
                            self.positions, self.config.agent_speed, self.config.fire_reward, exact)
 
@@ -174,7 +174,12 @@ class Simulation:
     def _move_agents(self) -> None:
         config, navigation = self.config, self.navigation
         sub_dt = config.dt / config.substeps
-        moving = np.flatnonzero(self.targets != NO_TARGET)
+        # In a large world a responder with no fire to fight waits where it is: walking it to
+        # the nearest intact building would cost a navigation field over the whole town.
+        heading = self.targets != NO_TARGET
+        if not self.navigation.eager:
+            heading &= self.burning[np.maximum(self.targets, 0)]
+        moving = np.flatnonzero(heading)
         targets = self.targets[moving]
         navigation.ensure(targets)
         velocities = np.zeros((config.n_agents, 2))
