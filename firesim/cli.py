@@ -8,6 +8,7 @@ import math
 import sys
 from pathlib import Path
 
+from learner.commands import OneLineParser, run_handler
 from learner.inputs import InputError
 
 PROG = "firesim"
@@ -45,13 +46,6 @@ def rrd_path(text: str) -> Path:
     return path
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse, but errors are one line: 'firesim run: error: --ticks: expected ...'."""
-
-    def error(self, message: str) -> None:  # noqa: D102
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
 def out_file(suffixes: tuple[str, ...]):
     def parse(text: str) -> Path:
         path = Path(text)
@@ -69,8 +63,8 @@ yaml_out = out_file((".yaml", ".yml"))
 def build_parser() -> argparse.ArgumentParser:
     from firesim.policy import POLICY_HELP
 
-    parser = _Parser(prog=PROG, description="Disaster response with a market steered by imitation learning.")
-    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    parser = OneLineParser(prog=PROG, description="Disaster response with a market steered by imitation learning.")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
     commands.required = True
 
     run = commands.add_parser("run", help="run one episode", description="Run one disaster-response episode.")
@@ -85,7 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     demos = commands.add_parser("demos", help="make or show demonstrations",
                                 description="Make demonstrations (by the expert or by you) or show them.")
-    kinds = demos.add_subparsers(dest="demos_command", metavar="KIND", parser_class=_Parser)
+    kinds = demos.add_subparsers(dest="demos_command", metavar="KIND", parser_class=OneLineParser)
     kinds.required = True
     expert = kinds.add_parser("expert", help="record the privileged expert's choices",
                               description="Record demonstrations from the privileged expert's episodes, where its "
@@ -466,18 +460,9 @@ def command_bench(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    command = " ".join(x for x in (args.command, getattr(args, "demos_command", None)) if x)
-    try:
-        return args.handler(args)
-    except InputError as exc:
-        print(f"{PROG} {command}: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        kept = " (finished trials are kept: run again with --resume)" if args.command == "compare" else ""
-        print(f"\n{PROG} {command}: interrupted{kept}", file=sys.stderr)
-        return 130
+    args = build_parser().parse_args(argv)
+    hint = " (finished trials are kept: run again with --resume)" if args.command == "compare" else ""
+    return run_handler(PROG, args, hint)
 
 
 if __name__ == "__main__":

@@ -31,7 +31,17 @@ from firesim.simulation import SimConfig, Simulation, WorldModel
 from firesim.tasks import TaskMarket, price_tasks
 from firesim.world import World, load_world, world_from_dict, world_to_dict
 from learner.examples import AllocationExample
-from learner.inputs import Fields, InputError, atomic_write_text, finite_number, read_yaml
+from learner.inputs import (
+    Fields,
+    InputError,
+    as_list,
+    as_mapping,
+    atomic_write_text,
+    boolean,
+    finite_number,
+    fraction,
+    read_yaml,
+)
 
 DOMAIN = "firesim"
 DEMOS_VERSION = 1
@@ -108,9 +118,9 @@ def load_demos(path: str | Path) -> DemoSet:
     top = Fields(read_yaml(path), path)
     top.expect_header(DEMOS_VERSION, DOMAIN, "demonstration file")
     worlds: dict[str, World] = {}
-    for name, spec in top.get("worlds", _mapping, "a mapping of world names to worlds", {}).items():
+    for name, spec in top.get("worlds", as_mapping, "a mapping of world names to worlds", {}).items():
         worlds[str(name)] = _world(spec, path, f"worlds.{name}")
-    raw = top.get("examples", _list, "a list of examples")
+    raw = top.get("examples", as_list, "a list of examples")
     if not raw:
         raise top.error("examples", "expected at least one example, got an empty list")
     demos = [_demonstration(entry, path, top.child("examples", i), worlds) for i, entry in enumerate(raw)]
@@ -137,21 +147,21 @@ def _demonstration(entry, path: Path, where: str, worlds: dict[str, World]) -> D
     index = world.building_index()
     health = np.ones(world.n_buildings)
     burning = np.zeros(world.n_buildings, dtype=bool)
-    states = scene_fields.get("buildings", _mapping, "a mapping of building id to {burning, health}", {})
+    states = scene_fields.get("buildings", as_mapping, "a mapping of building id to {burning, health}", {})
     for bid, state in states.items():
         if str(bid) not in index:
             raise scene_fields.error(f"buildings.{bid}", "expected the id of a building of the scene's world")
         entry_fields = Fields(state, path, f"{where}.scene.buildings.{bid}")
         b = index[str(bid)]
-        health[b] = entry_fields.get("health", _fraction, "a health between 0 and 1", 1.0)
-        burning[b] = entry_fields.get("burning", _boolean, "true or false", False)
+        health[b] = entry_fields.get("health", fraction, "a health between 0 and 1", 1.0)
+        burning[b] = entry_fields.get("burning", boolean, "true or false", False)
         if burning[b] and health[b] <= 0:
             raise entry_fields.error("health", "expected health above 0 for a burning building")
     agents = scene_fields.get("agents", _points, "a non-empty list of [x, y] responder positions")
     width, height = world.size
     if (agents < 0).any() or (agents[:, 0] > width).any() or (agents[:, 1] > height).any():
         raise scene_fields.error("agents", "expected positions inside the world")
-    allocation_map = item.get("allocation", _mapping, "a mapping of responder (a0, a1, ...) to building id")
+    allocation_map = item.get("allocation", as_mapping, "a mapping of responder (a0, a1, ...) to building id")
     allocation = np.empty(len(agents), dtype=np.int64)
     for i in range(len(agents)):
         target = allocation_map.get(f"a{i}")
@@ -202,33 +212,12 @@ def save_demos(demos: list[Demonstration], path: str | Path) -> None:
     atomic_write_text(path, yaml.safe_dump(demos_to_dict(demos), sort_keys=False, default_flow_style=None))
 
 
-def _list(value) -> list:
-    if not isinstance(value, list):
-        raise TypeError("not a list")
-    return value
 
 
-def _mapping(value) -> dict:
-    if not isinstance(value, dict):
-        raise TypeError("not a mapping")
-    return value
-
-
-def _fraction(value) -> float:
-    number = finite_number(value)
-    if not 0.0 <= number <= 1.0:
-        raise ValueError("out of range")
-    return number
-
-
-def _boolean(value) -> bool:
-    if not isinstance(value, bool):
-        raise TypeError("not a boolean")
-    return value
 
 
 def _points(value) -> np.ndarray:
-    points = [[finite_number(x) for x in p] for p in _list(value)]
+    points = [[finite_number(x) for x in p] for p in as_list(value)]
     if not points or any(len(p) != 2 for p in points):
         raise ValueError("not a list of points")
     return np.array(points, dtype=float)

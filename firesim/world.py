@@ -14,7 +14,7 @@ import numpy as np
 import yaml
 
 from firesim import geometry
-from learner.inputs import Fields, atomic_write_text, finite_number, positive_number, read_yaml
+from learner.inputs import Fields, as_list, atomic_write_text, finite_number, positive_number, read_yaml
 
 WORLD_VERSION = 1
 
@@ -175,7 +175,7 @@ def world_from_dict(doc, path: str | Path) -> World:
     top.expect_header(WORLD_VERSION)
     width, height = top.get("size", lambda v: [positive_number(x) for x in _pair(v)],
                             "[width, height] in metres, both positive")
-    raw = top.get("buildings", _list, "a list of buildings")
+    raw = top.get("buildings", as_list, "a list of buildings")
     if not raw:
         raise top.error("buildings", "expected at least one building, got an empty list")
     buildings, seen = [], set()
@@ -199,7 +199,7 @@ def world_from_dict(doc, path: str | Path) -> World:
         buildings.append(Building(bid, geometry.counter_clockwise(polygon)))
     agents = None
     if top.has("agents"):
-        agents = top.get("agents", lambda v: np.array([_point(p) for p in _list(v)]), "a list of [x, y] points")
+        agents = top.get("agents", lambda v: np.array([_point(p) for p in as_list(v)]), "a list of [x, y] points")
         if len(agents) == 0:
             raise top.error("agents", "expected at least one start position, or leave the field out")
         if (agents < 0).any() or (agents[:, 0] > width).any() or (agents[:, 1] > height).any():
@@ -207,18 +207,13 @@ def world_from_dict(doc, path: str | Path) -> World:
     station = None
     if top.has("station"):
         station = tuple(top.get("station", _point, "[x, y] inside the world"))
-    fires = tuple(top.get("fires", lambda v: [_identifier(x) for x in _list(v)], "a list of building ids", []))
+    fires = tuple(top.get("fires", lambda v: [_identifier(x) for x in as_list(v)], "a list of building ids", []))
     unknown = [f for f in fires if f not in seen]
     if unknown:
         raise top.error("fires", f"expected ids of buildings, {unknown[0]!r} is not one")
     return World(size=(width, height), buildings=tuple(buildings), agent_starts=agents, station=station,
                  fires=fires)
 
-
-def _list(value) -> list:
-    if not isinstance(value, list):
-        raise TypeError("not a list")
-    return value
 
 
 def _pair(value) -> list:
@@ -234,7 +229,7 @@ def _identifier(value) -> str:
 
 
 def _polygon(value) -> np.ndarray:
-    points = np.array([_point(p) for p in _list(value)])
+    points = np.array([_point(p) for p in as_list(value)])
     if len(points) >= 2 and np.allclose(points[0], points[-1]):
         points = points[:-1]  # a closed ring, as GeoJSON writes it
     if len(points) < 3:

@@ -117,6 +117,32 @@ def positive_number(value: Any) -> float:
     return number
 
 
+def as_list(value: Any) -> list:
+    if not isinstance(value, list):
+        raise TypeError("not a list")
+    return value
+
+
+def as_mapping(value: Any) -> dict:
+    if not isinstance(value, dict):
+        raise TypeError("not a mapping")
+    return value
+
+
+def fraction(value: Any) -> float:
+    """A finite number in [0, 1]."""
+    number = finite_number(value)
+    if not 0.0 <= number <= 1.0:
+        raise ValueError("out of range")
+    return number
+
+
+def boolean(value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise TypeError("not a boolean")
+    return value
+
+
 def atomic_write_text(path: str | Path, text: str) -> None:
     """Write a file so that it appears whole or not at all."""
     path = Path(path)

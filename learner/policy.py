@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from learner.inputs import Fields, InputError, atomic_write_text, finite_number, read_yaml
+from learner.inputs import Fields, InputError, as_list, as_mapping, atomic_write_text, finite_number, read_yaml
 
 POLICY_VERSION = 1
 
@@ -46,7 +46,7 @@ class LinearPolicy:
         top = Fields(read_yaml(path), path)
         top.expect_header(POLICY_VERSION, domain, "policy")
         names = top.get("features", _names, "a non-empty list of distinct feature names")
-        weights = top.get("weights", lambda v: np.array([finite_number(x) for x in _list(v)]),
+        weights = top.get("weights", lambda v: np.array([finite_number(x) for x in as_list(v)]),
                           "a list of finite numbers")
         if len(weights) != len(names):
             raise top.error("weights", f"expected {len(names)} weights, one per feature, got {len(weights)}")
@@ -55,24 +55,14 @@ class LinearPolicy:
             if unknown:
                 raise top.error("features", f"expected names among {', '.join(known_features)}; "
                                             f"'{unknown[0]}' is not one")
-        training = top.get("training", _mapping, "a mapping of training settings", {})
+        training = top.get("training", as_mapping, "a mapping of training settings", {})
         return LinearPolicy(domain, tuple(names), weights, training, name=Path(path).stem)
 
 
-def _list(value: Any) -> list:
-    if not isinstance(value, list):
-        raise TypeError("not a list")
-    return value
-
-
-def _mapping(value: Any) -> dict:
-    if not isinstance(value, dict):
-        raise TypeError("not a mapping")
-    return value
 
 
 def _names(value: Any) -> list[str]:
-    names = _list(value)
+    names = as_list(value)
     if not names or not all(isinstance(n, str) for n in names) or len(set(names)) != len(names):
         raise ValueError("bad names")
     return names

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from firesim.cli import _Parser, positive_int, rrd_path, seed_int, yaml_out
-from learner.inputs import InputError
+from firesim.cli import positive_int, rrd_path, seed_int, yaml_out
+from learner.commands import OneLineParser, run_handler
 
 PROG = "strategy-game"
 STRATEGY_HELP = "expert (best response), best_tuned, default (everyone attacks, evenly) or a policy file"
@@ -20,10 +20,10 @@ PAPER = {"sneaky": {"best_tuned": (-0.075, -5, 3), "learned": (1.11, -2, 7)},
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog=PROG, description="The adversarial strategy game of Duvallet & Stentz (2010): two teams "
-                                            "put agents on offense or defense in passages of differing advantage; "
-                                            "a market learns to counter an opponent from demonstrations.")
-    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    parser = OneLineParser(prog=PROG, description="The adversarial strategy game of Duvallet & Stentz (2010): two "
+                           "teams put agents on offense or defense in passages of differing advantage; a market "
+                           "learns to counter an opponent from demonstrations.")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
     commands.required = True
     opponent_help = "blitz, sneaky or MODULE:NAME (a callable returning an opponent, importable from here)"
 
@@ -44,7 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
     play.set_defaults(handler=command_play)
 
     demos = commands.add_parser("demos", help="record demonstrations")
-    kinds = demos.add_subparsers(dest="demos_command", metavar="KIND", parser_class=_Parser)
+    kinds = demos.add_subparsers(dest="demos_command", metavar="KIND", parser_class=OneLineParser)
     kinds.required = True
     expert = kinds.add_parser("expert", help="the expert's best responses",
                               description="Record the expert's best response in COUNT games, with placement order.")
@@ -345,16 +345,7 @@ def command_bench(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    command = " ".join(x for x in (args.command, getattr(args, "demos_command", None)) if x)
-    try:
-        return args.handler(args)
-    except InputError as exc:
-        print(f"{PROG} {command}: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"\n{PROG} {command}: interrupted", file=sys.stderr)
-        return 130
+    return run_handler(PROG, build_parser().parse_args(argv))
 
 
 if __name__ == "__main__":

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from learner.inputs import Fields, atomic_write_text, finite_number, read_yaml
+from learner.inputs import Fields, as_list, atomic_write_text, fraction, read_yaml
 from strategy_game.features import placement_order, task_features
 
 DOMAIN = "strategy_game"
@@ -40,18 +40,18 @@ def load_game_demos(path: str | Path) -> tuple[str, list[GameDemonstration]]:
     top = Fields(read_yaml(path), path)
     top.expect_header(VERSION, DOMAIN, "demonstration file")
     opponent = str(top.get("opponent", str, "the opponent's name", ""))
-    raw = top.get("examples", _list, "a list of examples")
+    raw = top.get("examples", as_list, "a list of examples")
     if not raw:
         raise top.error("examples", "expected at least one example, got an empty list")
     demos, agents = [], None
     for i, entry in enumerate(raw):
         item = Fields(entry, path, top.child("examples", i))
-        advantages = item.get("advantages", lambda v: np.array([_fraction(x) for x in _list(v)]),
+        advantages = item.get("advantages", lambda v: np.array([fraction(x) for x in as_list(v)]),
                               "a list of advantages between 0 and 1")
         p = len(advantages)
         if p < 2:
             raise item.error("advantages", "expected at least 2 passages")
-        counts = lambda v: np.array([_count(x) for x in _list(v)], dtype=np.int64)  # noqa: E731
+        counts = lambda v: np.array([_count(x) for x in as_list(v)], dtype=np.int64)  # noqa: E731
         offense = item.get("offense", counts, f"{p} whole numbers >= 0, one per passage")
         defense = item.get("defense", counts, f"{p} whole numbers >= 0, one per passage")
         if len(offense) != p or len(defense) != p:
@@ -62,7 +62,7 @@ def load_game_demos(path: str | Path) -> tuple[str, list[GameDemonstration]]:
             raise item.error("defense", f"expected the same number of agents in every example ({agents}), got {total}")
         order = placement_order(offense, defense, advantages)
         if item.has("order"):
-            given = item.get("order", lambda v: [_count(x) for x in _list(v)], "a list of task indices")
+            given = item.get("order", lambda v: [_count(x) for x in as_list(v)], "a list of task indices")
             if sorted(given) != sorted(order):
                 raise item.error("order", "expected a placement order of exactly the allocation's agents")
             order = given
@@ -88,17 +88,6 @@ def feature_path(demo: GameDemonstration) -> np.ndarray:
     return np.array(steps)
 
 
-def _list(value) -> list:
-    if not isinstance(value, list):
-        raise TypeError("not a list")
-    return value
-
-
-def _fraction(value) -> float:
-    number = finite_number(value)
-    if not 0.0 <= number <= 1.0:
-        raise ValueError("out of range")
-    return number
 
 
 def _count(value) -> int:
