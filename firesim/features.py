@@ -22,9 +22,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 from scipy.spatial import cKDTree
 
-from firesim import geometry
 from firesim.world import World
 
 FEATURE_NAMES = ("fire", "size", "health", "closest_task", "closest_agent", "blurred_size", "blurred_health",
@@ -64,17 +64,16 @@ def world_geometry(world: World) -> WorldGeometry:
     areas = np.array([b.area for b in world.buildings])
     relative_size = areas / areas.mean()
     centroids = np.array([b.centroid for b in world.buildings])
-    radii = np.array([np.sqrt(((b.polygon - c) ** 2).sum(axis=1)).max()
-                      for b, c in zip(world.buildings, centroids, strict=True)])
+    radii = np.array([b.radius for b in world.buildings])
     n = len(areas)
     gap = np.full((n, n), np.inf)
-    tree = cKDTree(centroids)
-    for i, j in tree.query_pairs(_GAP_CUTOFF + 2 * radii.max()):
-        if np.hypot(*(centroids[i] - centroids[j])) - radii[i] - radii[j] > _GAP_CUTOFF:
-            continue
-        a, b = world.buildings[i].polygon, world.buildings[j].polygon
-        d = min(geometry.boundary_distance(a, b).min(), geometry.boundary_distance(b, a).min())
-        gap[i, j] = gap[j, i] = d
+    pairs = cKDTree(centroids).query_pairs(_GAP_CUTOFF + 2 * radii.max(), output_type="ndarray")
+    if len(pairs):
+        i, j = pairs[:, 0], pairs[:, 1]
+        close = np.hypot(*(centroids[i] - centroids[j]).T) - radii[i] - radii[j] <= _GAP_CUTOFF
+        i, j = i[close], j[close]
+        footprints = np.array([b.footprint for b in world.buildings], dtype=object)
+        gap[i, j] = gap[j, i] = shapely.distance(footprints[i], footprints[j])  # wall to wall, 0 where they touch
     d2 = ((centroids[:, None, :] - centroids[None, :, :]) ** 2).sum(axis=2)
     blur = np.exp(-d2 / (2 * BLUR_SIGMA**2))
     np.fill_diagonal(blur, 0.0)

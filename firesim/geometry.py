@@ -1,66 +1,86 @@
-"""Polygon geometry on numpy arrays: area, centroid, containment, distance.
+"""Building footprints as shapely 2 geometries: repair, measures, pieces for physics, outlines.
 
-Polygons are (k, 2) arrays of vertices in metres, without the closing repeat.
+A footprint is a valid shapely `Polygon` or `MultiPolygon` in metres; holes (courtyards)
+are open ground and every part of a MultiPolygon belongs to the building.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
+import shapely
+from shapely.geometry import MultiPolygon, Polygon
+
+Footprint = Polygon | MultiPolygon
 
 
-def signed_area(polygon: np.ndarray) -> float:
-    x, y = polygon[:, 0], polygon[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+def polygon(shell: np.ndarray | Sequence, holes: Sequence = ()) -> Polygon:
+    """A polygon from (k, 2) vertices (the closing repeat optional) and optional hole rings."""
+    return Polygon(np.asarray(shell, dtype=float), [np.asarray(h, dtype=float) for h in holes])
 
 
-def area(polygon: np.ndarray) -> float:
-    return abs(signed_area(polygon))
-
-
-def counter_clockwise(polygon: np.ndarray) -> np.ndarray:
-    return polygon if signed_area(polygon) >= 0 else polygon[::-1].copy()
-
-
-def centroid(polygon: np.ndarray) -> np.ndarray:
-    x, y = polygon[:, 0], polygon[:, 1]
-    x1, y1 = np.roll(x, -1), np.roll(y, -1)
-    cross = x * y1 - x1 * y
-    a = cross.sum() / 2.0
-    if abs(a) < 1e-12:
-        return polygon.mean(axis=0)
-    return np.array([((x + x1) * cross).sum(), ((y + y1) * cross).sum()]) / (6.0 * a)
-
-
-def rectangle(center: np.ndarray, size: np.ndarray) -> np.ndarray:
+def rectangle(center: np.ndarray | Sequence, size: np.ndarray | Sequence) -> Polygon:
     cx, cy = center
     hw, hh = size[0] / 2.0, size[1] / 2.0
-    return np.array([[cx - hw, cy - hh], [cx + hw, cy - hh], [cx + hw, cy + hh], [cx - hw, cy + hh]])
+    return Polygon([(cx - hw, cy - hh), (cx + hw, cy - hh), (cx + hw, cy + hh), (cx - hw, cy + hh)])
 
 
-def contains(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Even-odd rule: which of the (n, 2) points lie inside the polygon."""
-    x, y = points[:, 0:1], points[:, 1:2]
-    ax, ay = polygon[:, 0], polygon[:, 1]
-    bx, by = np.roll(ax, -1), np.roll(ay, -1)
-    crosses = (ay > y) != (by > y)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x_at = ax + (y - ay) * (bx - ax) / (by - ay)
-    return (np.count_nonzero(crosses & (x < x_at), axis=1) % 2) == 1
+def repaired(geometry: shapely.Geometry) -> Footprint | None:
+    """The polygonal part of `geometry` made valid (self-crossing rings, overlapping parts
+    merged), or None when nothing with an area is left."""
+    if not geometry.is_valid:
+        geometry = shapely.make_valid(geometry)
+    parts = [g for g in shapely.get_parts(geometry) if isinstance(g, Polygon) and g.area > 0.0]
+    if not parts:
+        return None
+    if len(parts) == 1:
+        return parts[0]
+    merged = shapely.union_all(parts)
+    return merged if isinstance(merged, (Polygon, MultiPolygon)) and merged.area > 0.0 else None
 
 
-def boundary_distance(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Distance from each of the (n, 2) points to the polygon's boundary."""
-    a = polygon
-    b = np.roll(polygon, -1, axis=0)
-    ab = b - a
-    length2 = np.maximum((ab**2).sum(axis=1), 1e-12)
-    ap = points[:, None, :] - a[None, :, :]
-    t = np.clip((ap * ab[None]).sum(axis=2) / length2, 0.0, 1.0)
-    closest = a[None] + t[..., None] * ab[None]
-    return np.sqrt(((points[:, None, :] - closest) ** 2).sum(axis=2)).min(axis=1)
+def parts(footprint: Footprint) -> list[Polygon]:
+    return list(footprint.geoms) if isinstance(footprint, MultiPolygon) else [footprint]
 
 
-def is_convex(polygon: np.ndarray) -> bool:
-    edges = np.roll(polygon, -1, axis=0) - polygon
-    cross = edges[:, 0] * np.roll(edges[:, 1], -1) - edges[:, 1] * np.roll(edges[:, 0], -1)
-    return bool((cross >= -1e-9).all() or (cross <= 1e-9).all())
+def vertices(footprint: Footprint) -> np.ndarray:
+    """(n, 2) every vertex of the footprint's outer rings."""
+    return np.concatenate([np.asarray(p.exterior.coords)[:-1] for p in parts(footprint)])
+
+
+def outlines(footprint: Footprint) -> list[np.ndarray]:
+    """Closed rings (outer and holes) of every part, as (k, 2) arrays for drawing."""
+    rings = []
+    for part in parts(footprint):
+        rings.append(np.asarray(part.exterior.coords))
+        rings.extend(np.asarray(hole.coords) for hole in part.interiors)
+    return rings
+
+
+def convex_pieces(footprint: Footprint) -> list[np.ndarray]:
+    """Convex polygons covering the footprint exactly (pymunk shapes must be convex): a convex
+    part without holes as it is, any other part as its constrained Delaunay triangles."""
+    pieces = []
+    for part in parts(footprint):
+        if not part.interiors and part.convex_hull.area - part.area <= 1e-9 * max(part.area, 1.0):
+            pieces.append(np.asarray(part.exterior.coords)[:-1])
+            continue
+        triangles = shapely.constrained_delaunay_triangles(part)
+        pieces.extend(np.asarray(t.exterior.coords)[:-1] for t in triangles.geoms if t.area > 1e-9)
+    return pieces
+
+
+def is_axis_aligned_rectangle(footprint: Footprint) -> bool:
+    if not isinstance(footprint, Polygon) or footprint.interiors:
+        return False
+    ring = np.asarray(footprint.exterior.coords)[:-1]
+    if len(ring) != 4:
+        return False
+    lo, hi = ring.min(axis=0), ring.max(axis=0)
+    return bool(np.allclose(np.sort(ring[:, 0]), [lo[0], lo[0], hi[0], hi[0]])
+                and np.allclose(np.sort(ring[:, 1]), [lo[1], lo[1], hi[1], hi[1]]))
+
+
+def translated(footprint: Footprint, offset: np.ndarray) -> Footprint:
+    return shapely.transform(footprint, lambda xy: xy + offset)

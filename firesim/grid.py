@@ -12,8 +12,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
+from scipy import sparse
+from scipy.sparse.csgraph import connected_components
 
-from firesim import geometry
 from firesim.world import World
 
 FREE = -1
@@ -50,33 +52,79 @@ def rasterise(world: World, cell: float, agent_radius: float, reach: float) -> G
     """Rasterise `world` on cells of side `cell`.
 
     reach: how close (metres, wall to agent centre) an agent must be to work on a building.
+
+    Ownership, for footprints that overlap or nest as real maps draw them: a cell covered by
+    several footprints belongs to the smallest, so a building drawn inside another keeps its
+    own cells and the outer one owns the rest. A building left with no cell (smaller than a
+    cell, or covered by smaller ones) takes the free cell nearest its centroid. Holes are open
+    ground. A building with no free cell within reach (drawn inside another) is worked on from
+    the ring of the group of footprints it touches.
     """
     cols = max(1, math.ceil(world.size[0] / cell))
     rows = max(1, math.ceil(world.size[1] / cell))
     owner = np.full((rows, cols), FREE, dtype=np.int32)
     passable = np.ones((rows, cols), dtype=bool)
-    near: list[tuple[np.ndarray, np.ndarray]] = []
+    near: list[tuple[np.ndarray, np.ndarray]] = [(np.empty(0, np.int64), np.empty(0))] * world.n_buildings
     margin = max(agent_radius, reach) + cell
-    for index, building in enumerate(world.buildings):
-        polygon = building.polygon
-        lo = np.floor((polygon.min(axis=0) - margin) / cell).astype(int)
-        hi = np.ceil((polygon.max(axis=0) + margin) / cell).astype(int)
-        c0, r0 = max(lo[0], 0), max(lo[1], 0)
-        c1, r1 = min(hi[0], cols), min(hi[1], rows)
+    areas = np.array([b.area for b in world.buildings])
+    for index in np.argsort(areas, kind="stable"):
+        building = world.buildings[index]
+        footprint = building.footprint
+        shapely.prepare(footprint)
+        x0, y0, x1, y1 = footprint.bounds
+        c0, r0 = max(math.floor((x0 - margin) / cell), 0), max(math.floor((y0 - margin) / cell), 0)
+        c1, r1 = min(math.ceil((x1 + margin) / cell), cols), min(math.ceil((y1 + margin) / cell), rows)
         rr, cc = np.mgrid[r0:r1, c0:c1]
         rr, cc = rr.ravel(), cc.ravel()
-        points = np.column_stack([(cc + 0.5) * cell, (rr + 0.5) * cell])
-        inside = geometry.contains(polygon, points)
-        distance = np.where(inside, 0.0, geometry.boundary_distance(polygon, points))
-        claim = inside & (owner[rr, cc] == FREE)
-        if not claim.any():  # smaller than a cell: it still owns the cell under its centroid
-            centre = np.clip((building.centroid / cell).astype(int), 0, [cols - 1, rows - 1])
-            if owner[centre[1], centre[0]] == FREE:
-                owner[centre[1], centre[0]] = index
-        owner[rr[claim], cc[claim]] = index
+        x, y = (cc + 0.5) * cell, (rr + 0.5) * cell
+        distance = shapely.distance(footprint, shapely.points(x, y))  # 0 inside, metres to the wall outside
+        # A centre on an edge counts for the footprint to its upper right, as the cells are
+        # half-open: the tiny nudge makes containment of edge centres [x0, x1) x [y0, y1).
+        nudge = cell * 1e-7
+        claim = shapely.contains_xy(footprint, x + nudge, y + nudge) & (owner[rr, cc] == FREE)
+        if claim.any():
+            owner[rr[claim], cc[claim]] = index
+        else:
+            _claim_nearest_free(owner, building.centroid, cell, index)
         passable[rr[distance < agent_radius], cc[distance < agent_radius]] = False
-        near.append((rr * cols + cc, distance))
+        near[index] = (rr * cols + cc, distance)
     passable &= owner == FREE
     flat_passable = passable.ravel()
-    rings = tuple(flat[(distance <= reach) & flat_passable[flat]] for flat, distance in near)
-    return Grid(cell=cell, shape=(rows, cols), owner=owner, passable=passable, reach=rings)
+    rings = [flat[(distance <= reach) & flat_passable[flat]] for flat, distance in near]
+    _share_rings_of_enclosed(world, rings)
+    return Grid(cell=cell, shape=(rows, cols), owner=owner, passable=passable, reach=tuple(rings))
+
+
+def _claim_nearest_free(owner: np.ndarray, point: np.ndarray, cell: float, index: int) -> None:
+    """Give building `index` the unowned cell whose centre is nearest `point`."""
+    rows, cols = owner.shape
+    col, row = int(np.clip(point[0] // cell, 0, cols - 1)), int(np.clip(point[1] // cell, 0, rows - 1))
+    radius = 1
+    while True:
+        r0, r1, c0, c1 = max(row - radius, 0), min(row + radius + 1, rows), max(col - radius, 0), min(col + radius + 1,
+                                                                                                        cols)
+        free_r, free_c = np.nonzero(owner[r0:r1, c0:c1] == FREE)
+        if free_r.size:
+            d2 = ((free_c + c0 + 0.5) * cell - point[0]) ** 2 + ((free_r + r0 + 0.5) * cell - point[1]) ** 2
+            best = int(np.argmin(d2))
+            owner[free_r[best] + r0, free_c[best] + c0] = index
+            return
+        if r0 == 0 and c0 == 0 and r1 == rows and c1 == cols:
+            raise ValueError("the world has no free cell left for a building")
+        radius *= 2
+
+
+def _share_rings_of_enclosed(world: World, rings: list[np.ndarray]) -> None:
+    """A building with no working ring of its own (drawn inside another) takes the ring of the
+    group of footprints it touches: responders reach it through the building around it."""
+    empty = [k for k, ring in enumerate(rings) if ring.size == 0]
+    if not empty:
+        return
+    footprints = np.array([b.footprint for b in world.buildings], dtype=object)
+    left, right = shapely.STRtree(footprints).query(footprints, predicate="intersects")
+    n = len(footprints)
+    touching = sparse.coo_matrix((np.ones(left.size), (left, right)), shape=(n, n))
+    _, group = connected_components(touching, directed=False)
+    for k in empty:
+        members = np.flatnonzero(group == group[k])
+        rings[k] = np.unique(np.concatenate([rings[m] for m in members]))

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pymunk
 from pymunk import batch
-from pymunk.autogeometry import convex_decomposition
 
 from firesim import geometry
 from firesim.world import World
@@ -19,7 +18,7 @@ class ResponderPhysics:
         self.space.iterations = 10
         static = self.space.static_body
         for building in world.buildings:
-            for piece in _convex_pieces(building.polygon):
+            for piece in geometry.convex_pieces(building.footprint):
                 shape = pymunk.Poly(static, [tuple(p) for p in piece])
                 shape.collision_type = _WALL
                 shape.friction = 0.0
@@ -66,16 +65,3 @@ class ResponderPhysics:
             for body, (vx, vy) in zip(self.bodies, velocities.tolist(), strict=True):
                 body.velocity = (vx, vy)
         self.space.step(dt)
-
-
-def _convex_pieces(polygon: np.ndarray) -> list[np.ndarray]:
-    """Convex parts of a footprint (pymunk shapes must be convex); its hull if decomposition fails."""
-    if geometry.is_convex(polygon):
-        return [polygon]
-    ring = [tuple(p) for p in polygon] + [tuple(polygon[0])]
-    try:
-        pieces = [np.array([tuple(v) for v in piece]) for piece in convex_decomposition(ring, 0.05)]
-    except Exception:  # noqa: BLE001 - pymunk raises plain errors on self-intersecting rings
-        pieces = []
-    pieces = [p for p in pieces if len(p) >= 3 and geometry.area(p) > 1e-6]
-    return pieces or [polygon]

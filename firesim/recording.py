@@ -134,8 +134,9 @@ class EpisodeRecorder:
             rr.SegmentationImage.from_fields(format=rr.components.ImageFormat(width=cols, height=rows,
                                                                                channel_datatype="U8"),
                                              opacity=1.0, draw_order=-10.0), static=True)
-        outlines = [np.vstack([b.polygon, b.polygon[:1]]) for b in sim.world.buildings]
-        log(f"{run}/world/buildings", rr.LineStrips2D(outlines, radii=0.35, labels=[b.id for b in sim.world.buildings],
+        outlines, self._ring_building = sim.world.outlines()
+        ids = [sim.world.buildings[k].id for k in self._ring_building]
+        log(f"{run}/world/buildings", rr.LineStrips2D(outlines, radii=0.35, labels=ids,
                                                       show_labels=False, draw_order=20.0), static=True)
         border = np.array([[0, 0], [width, 0], [width, height], [0, height], [0, 0]], dtype=float)
         log(f"{run}/world/border", rr.LineStrips2D([border], radii=0.5, colors=[(90, 90, 90)]), static=True)
@@ -163,7 +164,7 @@ class EpisodeRecorder:
         if self._building_state is None or not np.array_equal(state, self._building_state):
             self._building_state = state
             self._building_ticks.append(tick)
-            self._building_colours.append(_STATE_COLOURS[state])
+            self._building_colours.append(_STATE_COLOURS[state[self._ring_building]])
         classes = self._fire_classes(sim)
         if self._fire is None or not np.array_equal(classes, self._fire):
             self._fire = classes
@@ -278,9 +279,10 @@ def record_demonstrations(stream: rr.RecordingStream, demos: list, pricer) -> No
         log("demos/world/fire", rr.Transform3D(scale=model.grid.cell),
             rr.SegmentationImage(classes.reshape(model.grid.shape), opacity=1.0, draw_order=-10.0))
         state = np.where(scene.burning, 2, np.where(scene.health > 0, 0, 1))
-        outlines = [np.vstack([b.polygon, b.polygon[:1]]) for b in world.buildings]
-        log("demos/world/buildings", rr.LineStrips2D(outlines, radii=0.35, colors=_STATE_COLOURS[state],
-                                                     labels=[b.id for b in world.buildings], show_labels=True))
+        outlines, ring_building = world.outlines()
+        log("demos/world/buildings", rr.LineStrips2D(outlines, radii=0.35, colors=_STATE_COLOURS[state[ring_building]],
+                                                     labels=[world.buildings[k].id for k in ring_building],
+                                                     show_labels=True))
         border = np.array([[0, 0], [width, 0], [width, height], [0, height], [0, 0]], dtype=float)
         log("demos/world/border", rr.LineStrips2D([border], radii=0.5, colors=[(90, 90, 90)]))
         n = len(scene.agents)

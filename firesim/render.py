@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from firesim import geometry
+
 
 def draw_scene(scene, path: str | Path, allocation: np.ndarray | None = None, title: str = "") -> None:
     """Buildings by state (tan intact, orange burning, grey gone; darker with less health), ids,
@@ -14,7 +16,8 @@ def draw_scene(scene, path: str | Path, allocation: np.ndarray | None = None, ti
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Polygon
+    from matplotlib.patches import PathPatch
+    from matplotlib.path import Path as DrawingPath
 
     world = scene.world
     fig, ax = plt.subplots(figsize=(7, 7 * world.size[1] / world.size[0]), dpi=110)
@@ -28,7 +31,9 @@ def draw_scene(scene, path: str | Path, allocation: np.ndarray | None = None, ti
         else:
             shade = 0.35 + 0.45 * health
             colour, edge = (shade, shade * 0.93, shade * 0.75), (0.5, 0.78, 0.52)
-        ax.add_patch(Polygon(building.polygon, closed=True, facecolor=colour, edgecolor=edge, linewidth=1.5))
+        rings = geometry.outlines(building.footprint)  # holes cut out by the even-odd fill of one compound path
+        outline = DrawingPath.make_compound_path(*(DrawingPath(ring, closed=True) for ring in rings))
+        ax.add_patch(PathPatch(outline, facecolor=colour, edgecolor=edge, linewidth=1.5))
         cx, cy = building.centroid
         label = f"{building.id}\n{health:.0%}" + (" fire" if scene.burning[b] else "")
         ax.text(cx, cy, label, ha="center", va="center", fontsize=6, color="black")

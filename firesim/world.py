@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 import yaml
+from shapely.geometry import MultiPolygon, Polygon
 
 from firesim import geometry
 from learner.inputs import Fields, as_list, atomic_write_text, finite_number, positive_number, read_yaml
@@ -22,15 +24,24 @@ WORLD_VERSION = 1
 @dataclass(frozen=True)
 class Building:
     id: str
-    polygon: np.ndarray  # (k, 2) vertices in metres, counter-clockwise
+    footprint: geometry.Footprint  # metres; a (k, 2) vertex array is taken as a simple polygon
 
-    @property
+    def __post_init__(self) -> None:
+        if not isinstance(self.footprint, (Polygon, MultiPolygon)):
+            object.__setattr__(self, "footprint", geometry.polygon(self.footprint))
+
+    @cached_property
     def area(self) -> float:
-        return geometry.area(self.polygon)
+        return float(self.footprint.area)
 
-    @property
+    @cached_property
     def centroid(self) -> np.ndarray:
-        return geometry.centroid(self.polygon)
+        return np.array(self.footprint.centroid.coords[0])
+
+    @cached_property
+    def radius(self) -> float:
+        """Metres from the centroid to the farthest vertex."""
+        return float(np.sqrt(((geometry.vertices(self.footprint) - self.centroid) ** 2).sum(axis=1)).max())
 
 
 @dataclass(frozen=True)
@@ -48,6 +59,15 @@ class World:
 
     def building_index(self) -> dict[str, int]:
         return {b.id: i for i, b in enumerate(self.buildings)}
+
+    def outlines(self) -> tuple[list[np.ndarray], np.ndarray]:
+        """Every ring of every footprint (outer rings and holes), and the building of each ring."""
+        rings, owners = [], []
+        for index, building in enumerate(self.buildings):
+            found = geometry.outlines(building.footprint)
+            rings.extend(found)
+            owners.extend([index] * len(found))
+        return rings, np.array(owners, dtype=np.int64)
 
     def station_point(self) -> np.ndarray:
         if self.station is not None:
@@ -139,14 +159,24 @@ def world_to_dict(world: World) -> dict:
 
 
 def _building_to_dict(building: Building) -> dict:
-    """An axis-aligned rectangle as {id, center, size} (shorter to read), anything else as a polygon."""
-    polygon = building.polygon
-    lo, hi = polygon.min(axis=0), polygon.max(axis=0)
-    if len(polygon) == 4 and np.allclose(np.sort(polygon[:, 0]), [lo[0], lo[0], hi[0], hi[0]]) and \
-            np.allclose(np.sort(polygon[:, 1]), [lo[1], lo[1], hi[1], hi[1]]):
+    """An axis-aligned rectangle as {id, center, size} (shorter to read), a simple polygon as
+    {id, polygon}, one with holes or several parts as {id, parts: [{polygon, holes}]}."""
+    footprint = building.footprint
+    if geometry.is_axis_aligned_rectangle(footprint):
+        lo, hi = np.array(footprint.bounds[:2]), np.array(footprint.bounds[2:])
         return {"id": building.id, "center": np.round((lo + hi) / 2, 3).tolist(),
                 "size": np.round(hi - lo, 3).tolist()}
-    return {"id": building.id, "polygon": np.round(polygon, 3).tolist()}
+    parts = [_part_to_dict(part) for part in geometry.parts(footprint)]
+    if len(parts) == 1 and "holes" not in parts[0]:
+        return {"id": building.id, "polygon": parts[0]["polygon"]}
+    return {"id": building.id, "parts": parts}
+
+
+def _part_to_dict(part: Polygon) -> dict:
+    doc: dict = {"polygon": np.round(np.asarray(part.exterior.coords)[:-1], 3).tolist()}
+    if part.interiors:
+        doc["holes"] = [np.round(np.asarray(h.coords)[:-1], 3).tolist() for h in part.interiors]
+    return doc
 
 
 def save_world(world: World, path: str | Path) -> None:
@@ -185,18 +215,8 @@ def world_from_dict(doc, path: str | Path) -> World:
         if bid in seen:
             raise item.error("id", f"expected a unique id, {bid!r} is used twice")
         seen.add(bid)
-        if item.has("polygon"):
-            polygon = item.get("polygon", _polygon, "a list of at least 3 [x, y] vertices")
-        else:
-            center = item.get("center", _point, "[x, y] (or give a polygon)")
-            size = item.get("size", lambda v: np.array([positive_number(x) for x in _pair(v)]),
-                            "[width, height], both positive")
-            polygon = geometry.rectangle(center, size)
-        if geometry.area(polygon) < 1e-6:
-            raise item.error("polygon", "expected a polygon with non-zero area")
-        if (polygon < 0).any() or (polygon[:, 0] > width).any() or (polygon[:, 1] > height).any():
-            raise item.error("polygon", f"expected vertices inside the world [0, {width:g}] x [0, {height:g}]")
-        buildings.append(Building(bid, geometry.counter_clockwise(polygon)))
+        footprint = _footprint(item, width, height)
+        buildings.append(Building(bid, footprint))
     agents = None
     if top.has("agents"):
         agents = top.get("agents", lambda v: np.array([_point(p) for p in as_list(v)]), "a list of [x, y] points")
@@ -214,6 +234,38 @@ def world_from_dict(doc, path: str | Path) -> World:
     return World(size=(width, height), buildings=tuple(buildings), agent_starts=agents, station=station,
                  fires=fires)
 
+
+
+def _footprint(item: Fields, width: float, height: float) -> geometry.Footprint:
+    """A building's footprint from `polygon` (and `holes`), `parts`, or `center` and `size`."""
+    if item.has("parts"):
+        entries = item.get("parts", as_list, "a list of {polygon, holes} parts")
+        if not entries:
+            raise item.error("parts", "expected at least one part")
+        pieces = []
+        for j, entry in enumerate(entries):
+            part = Fields(entry, item.path, item.child("parts", j))
+            pieces.append(_polygon_with_holes(part))
+        shape = geometry.repaired(MultiPolygon(pieces) if len(pieces) > 1 else pieces[0])
+    elif item.has("polygon"):
+        shape = geometry.repaired(_polygon_with_holes(item))
+    else:
+        center = item.get("center", _point, "[x, y] (or give a polygon)")
+        size = item.get("size", lambda v: np.array([positive_number(x) for x in _pair(v)]),
+                        "[width, height], both positive")
+        shape = geometry.rectangle(center, size)
+    if shape is None or shape.area < 1e-6:
+        raise item.error("polygon", "expected a polygon with non-zero area")
+    x0, y0, x1, y1 = shape.bounds
+    if x0 < 0 or y0 < 0 or x1 > width or y1 > height:
+        raise item.error("polygon", f"expected vertices inside the world [0, {width:g}] x [0, {height:g}]")
+    return shape
+
+
+def _polygon_with_holes(item: Fields) -> Polygon:
+    shell = item.get("polygon", _polygon, "a list of at least 3 [x, y] vertices")
+    holes = item.get("holes", lambda v: [_polygon(h) for h in as_list(v)], "a list of rings of [x, y] vertices", [])
+    return geometry.polygon(shell, holes)
 
 
 def _pair(value) -> list:

@@ -3,8 +3,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import shapely
 
-from firesim import geometry
 from firesim.simulation import SimConfig, make_simulation
 from firesim.world import load_world
 from learner.inputs import InputError
@@ -52,10 +52,10 @@ def test_footprints_are_projected_to_metres_and_counted(tmp_path):
     ])
     world = load_world(write(tmp_path, doc))
     assert [b.id for b in world.buildings] == ["osm1", "osm2", "osm3"]
-    areas = [geometry.area(b.polygon) for b in world.buildings]
-    assert areas == pytest.approx([100.0, 300.0, 144.0], rel=0.01)  # the L loses a quarter; the largest part
+    areas = [b.area for b in world.buildings]
+    assert areas == pytest.approx([100.0, 300.0, 150.0], rel=0.01)  # the L loses a quarter; both parts count, once
     assert world.skipped == {"not_buildings": 1, "not_polygons": 1, "degenerate": 1}
-    lo = np.concatenate([b.polygon for b in world.buildings]).min(axis=0)
+    lo = np.min([b.footprint.bounds[:2] for b in world.buildings], axis=0)
     assert lo == pytest.approx([20.0, 20.0])  # a margin of open ground all round
 
 
@@ -67,7 +67,7 @@ def test_a_concave_building_runs_with_agents_outside_it(tmp_path):
     for _ in range(150):
         sim.step()
         for building in world.buildings:
-            assert not geometry.contains(building.polygon, sim.positions).any()
+            assert not shapely.contains_xy(building.footprint, *sim.positions.T).any()
 
 
 @pytest.mark.parametrize("doc, message", [

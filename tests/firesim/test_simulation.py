@@ -2,8 +2,8 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+import shapely
 
-from firesim import geometry
 from firesim.simulation import NO_TARGET, SimConfig, Simulation, make_simulation, run_episode
 from firesim.world import World
 
@@ -36,8 +36,8 @@ def test_no_agent_ever_ends_a_step_inside_a_building(seed):
     for _ in range(250):
         sim.step()
         for building in sim.world.buildings:
-            assert not geometry.contains(building.polygon, sim.positions).any()
-            clearance = geometry.boundary_distance(building.polygon, sim.positions)
+            assert not shapely.contains_xy(building.footprint, *sim.positions.T).any()
+            clearance = shapely.distance(building.footprint, shapely.points(sim.positions))
             assert (clearance > 0.5 * radius).all(), f"agent {np.argmin(clearance)} is in a wall"
         assert ((sim.positions >= 0) & (sim.positions <= sim.world.size[0])).all()
 

@@ -4,15 +4,15 @@ import numpy as np
 import pytest
 import yaml
 
-from firesim import geometry
 from firesim.world import TownLayout, generate_world, load_world, save_world
 from learner.inputs import InputError
 
 BAD = Path(__file__).resolve().parents[3] / "shared" / "acceptance" / "bad"
 
 
-def rect_bounds(polygon):
-    return polygon.min(axis=0), polygon.max(axis=0)
+def rect_bounds(footprint):
+    x0, y0, x1, y1 = footprint.bounds
+    return np.array([x0, y0]), np.array([x1, y1])
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -20,7 +20,7 @@ def test_generated_towns_are_blocks_of_separate_buildings(seed):
     layout = TownLayout()
     world = generate_world(18, np.random.default_rng(seed), layout)
     assert world.n_buildings == 18 and world.size == (200.0, 200.0)
-    boxes = [rect_bounds(b.polygon) for b in world.buildings]
+    boxes = [rect_bounds(b.footprint) for b in world.buildings]
     for lo, hi in boxes:
         assert (lo >= 0).all() and (hi <= 200).all()
         assert (hi - lo >= layout.min_side - 1e-9).all() and (hi - lo <= layout.max_side + 1e-9).all()
@@ -42,8 +42,8 @@ def test_generation_is_seeded():
     a = generate_world(18, np.random.default_rng(3))
     b = generate_world(18, np.random.default_rng(3))
     c = generate_world(18, np.random.default_rng(4))
-    assert all(np.array_equal(x.polygon, y.polygon) for x, y in zip(a.buildings, b.buildings, strict=True))
-    assert not all(np.array_equal(x.polygon, y.polygon) for x, y in zip(a.buildings, c.buildings, strict=True))
+    assert all(x.footprint.equals_exact(y.footprint, 0.0) for x, y in zip(a.buildings, b.buildings, strict=True))
+    assert not all(x.footprint.equals_exact(y.footprint, 0.0) for x, y in zip(a.buildings, c.buildings, strict=True))
 
 
 def test_large_towns_grow_the_world():
@@ -58,7 +58,8 @@ def test_world_files_round_trip(tmp_path):
     again = load_world(path)
     assert [b.id for b in again.buildings] == [b.id for b in world.buildings]
     for a, b in zip(world.buildings, again.buildings, strict=True):
-        np.testing.assert_allclose(a.polygon, b.polygon, atol=1e-3)
+        assert a.footprint.equals_exact(b.footprint, 1e-3) or a.footprint.normalize().equals_exact(
+            b.footprint.normalize(), 1e-3)
     assert again.fires == world.fires
 
 
@@ -67,7 +68,7 @@ def test_rectangles_may_be_given_by_centre_and_size(tmp_path):
     path.write_text(yaml.safe_dump({"version": 1, "size": [50, 50], "agents": [[1, 1], [2, 2]], "fires": ["h"],
                                     "buildings": [{"id": "h", "center": [25, 25], "size": [10, 4]}]}))
     world = load_world(path)
-    assert geometry.area(world.buildings[0].polygon) == pytest.approx(40.0)
+    assert world.buildings[0].area == pytest.approx(40.0)
     assert world.agent_starts.shape == (2, 2) and world.fires == ("h",)
 
 
