@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from pathlib import Path
 
 from learner.commands import OneLineParser, run_handler
-from learner.inputs import InputError
+from learner.inputs import InputError, strict_json
 
 PROG = "firesim"
 
@@ -166,6 +165,11 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--quiet", action="store_true", help="no progress bar")
     demo.set_defaults(handler=command_demo)
 
+    maps = commands.add_parser("maps", help="list the bundled real towns",
+                               description="List the bundled OpenStreetMap towns, usable as --world NAME.")
+    maps.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    maps.set_defaults(handler=command_maps)
+
     bench = commands.add_parser("bench", help="measure speed", description="Measure the speed of each part.")
     bench.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     bench.add_argument("--quiet", action="store_true", help="no progress messages")
@@ -179,8 +183,9 @@ TRAINING = {"regularization": 0.001, "step_size": 10.0, "schedule": "constant", 
 
 
 def add_world_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--world", default="random", metavar="random|FILE",
-                        help="a generated town (default), a world file (YAML) or OpenStreetMap footprints (.geojson)")
+    parser.add_argument("--world", default="random", metavar="random|NAME|FILE",
+                        help="a generated town (default), a bundled map by name (see `firesim maps`), a world file "
+                             "(YAML) or OpenStreetMap footprints (.geojson)")
     parser.add_argument("--agents", type=positive_int, default=3, help="responders (default 3)")
     parser.add_argument("--buildings", type=positive_int, default=18,
                         help="buildings in a generated town (default 18)")
@@ -189,7 +194,7 @@ def add_world_options(parser: argparse.ArgumentParser) -> None:
 
 def world_spec(args: argparse.Namespace):
     """The world option, loaded once (a file is validated before any work starts)."""
-    from firesim.world import load_world
+    from firesim.world_files import load_world
 
     return args.world if args.world == "random" else load_world(args.world)
 
@@ -234,7 +239,7 @@ def command_run(args: argparse.Namespace) -> int:
     if sim.world.skipped:
         result["skipped"] = sim.world.skipped
     if args.json:
-        print(json.dumps(result))
+        print(strict_json(result))
     else:
         if sim.world.skipped:
             print("map import skipped " + ", ".join(f"{n} {k.replace('_', ' ')}" for k, n in sim.world.skipped.items()))
@@ -340,7 +345,7 @@ def command_train(args: argparse.Namespace) -> int:
               "examples": len(examples), "decisions": sum(e.decisions for e in examples), "seconds": seconds,
               "out": str(args.out)}
     if args.json:
-        print(json.dumps(result))
+        print(strict_json(result))
     else:
         print(f"trained on {len(examples)} demonstrations in {seconds:.2f} s: objective {planner.final_objective_:.3f},"
               f" reproduces {planner.train_agreement_:.0%} of the demonstrated decisions")
@@ -368,7 +373,9 @@ def command_compare(args: argparse.Namespace) -> int:
 
     if args.scheduler and args.executor != "dask":
         raise InputError("--scheduler: goes with --executor dask")
-    world = args.world if args.world == "random" else str(Path(args.world).resolve())
+    from firesim.maps import resolve_world_path
+
+    world = args.world if args.world == "random" else str(resolve_world_path(args.world).resolve())
     world_spec(args)  # validate a world file before any work
     spec = FireTrialSpec(_checked_policy(args.policy, "--policy"), _checked_policy(args.baseline, "--baseline"),
                          args.ticks, args.agents, args.buildings, world)
@@ -379,7 +386,7 @@ def command_compare(args: argparse.Namespace) -> int:
     for index in range(min(args.record_trials, args.trials)):
         record_trial(spec, index, seeds[index], args.out / f"trial_{index:03d}.rrd")
     if args.json:
-        print(json.dumps(summary))
+        print(strict_json(summary))
     else:
         print(_summary_text(summary))
         print(f"results in {args.out}/: trials.jsonl, summary.json, histogram.png")
@@ -447,12 +454,26 @@ def command_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def command_maps(args: argparse.Namespace) -> int:
+    from firesim.maps import LICENCE, catalogue
+
+    rows = catalogue()
+    if args.json:
+        print(strict_json({"maps": rows}))
+        return 0
+    for row in rows:
+        print(f"{row['name']:<20} {row['buildings']:>4} buildings  {row['size_m'][0]} x {row['size_m'][1]} m  "
+              f"{row['place']}")
+    print(f"\nuse one with --world NAME; data {LICENCE}")
+    return 0
+
+
 def command_bench(args: argparse.Namespace) -> int:
     from firesim.bench import run_bench
 
     result = run_bench(log=None if args.quiet or args.json else print)
     if args.json:
-        print(json.dumps(result))
+        print(strict_json(result))
     return 0
 
 

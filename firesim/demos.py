@@ -29,7 +29,8 @@ import yaml
 from firesim.features import TaskFeaturizer
 from firesim.simulation import SimConfig, Simulation, WorldModel
 from firesim.tasks import TaskMarket, price_tasks
-from firesim.world import World, load_world, world_from_dict, world_to_dict
+from firesim.world import World
+from firesim.world_files import load_world, world_from_dict, world_to_dict
 from learner.examples import AllocationExample
 from learner.inputs import (
     Fields,

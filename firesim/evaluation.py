@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
@@ -10,8 +9,10 @@ import numpy as np
 
 from firesim.policy import resolve_policy
 from firesim.simulation import EpisodeSeeds, SimConfig, WorldModel, make_simulation, run_episode
-from firesim.world import World, generate_world, load_world
+from firesim.world import World, generate_world
+from firesim.world_files import load_world
 from learner.evaluation import TrialLog, read_rows, run_trials, trial_seeds, write_histogram
+from learner.inputs import atomic_write_text, strict_json
 from learner.statistics import paired_summary
 
 _WORLDS: dict[str, World] = {}  # world files loaded once per worker process
@@ -76,9 +77,10 @@ def summarise(spec: FireTrialSpec, out: Path, seed: int) -> dict:
     policy = np.array([r["policy"] for r in rows])
     baseline = np.array([r["baseline"] for r in rows])
     summary = paired_summary(policy, baseline, np.random.default_rng(seed))
+    buildings = spec.n_buildings if spec.world == "random" else trial_world(spec, seed).n_buildings
     summary.update(policy=spec.policy, baseline=spec.baseline, ticks=spec.ticks, agents=spec.n_agents,
-                   buildings=spec.n_buildings, world=spec.world, seed=seed)
-    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+                   buildings=buildings, world=spec.world, seed=seed)
+    atomic_write_text(out / "summary.json", strict_json(summary, indent=1))
     write_histogram(out / "histogram.png", policy, baseline, _label(spec.policy), _label(spec.baseline),
                     "fraction of building value remaining",
                     f"{len(rows)} paired trials: {_label(spec.policy)} wins {summary['wins']}, "

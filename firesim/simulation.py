@@ -18,7 +18,8 @@ from firesim.navigation import NavigationFields
 from firesim.physics import ResponderPhysics
 from firesim.policy import DefaultPolicy, Policy
 from firesim.tasks import TaskMarket, price_tasks
-from firesim.world import World, generate_world, load_world
+from firesim.world import World, generate_world
+from firesim.world_files import load_world
 from market import sequential_auction
 
 NO_TARGET = -1

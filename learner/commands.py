@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from learner.inputs import InputError
+from learner.inputs import InputError, UndefinedNumber
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -24,6 +24,9 @@ def run_handler(prog: str, args: argparse.Namespace, interrupted_hint: str = "")
     except InputError as exc:
         print(f"{command}: error: {exc}", file=sys.stderr)
         return 2
+    except UndefinedNumber as exc:
+        print(f"{command}: error: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print(f"\n{command}: interrupted{interrupted_hint}", file=sys.stderr)
         return 130

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from learner.inputs import InputError, atomic_write_text
+from learner.inputs import InputError, atomic_write_text, strict_json
 
 TrialFunction = Callable[[int, int, Any], dict]
 
@@ -57,15 +57,15 @@ class TrialLog:
                 changed = sorted(k for k in set(before) | set(settings) if before.get(k) != settings.get(k))
                 raise InputError(f"--resume: {folder} was started with other settings ({', '.join(changed)})")
         folder.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(settings_path, json.dumps(settings, indent=1))
+        atomic_write_text(settings_path, strict_json(settings, indent=1))
         rows = {row["trial"]: row for row in read_rows(self.path)}
         self.rows = dict(sorted(rows.items()))
-        atomic_write_text(self.path, "".join(json.dumps(r) + "\n" for r in self.rows.values()))  # drop torn lines
+        atomic_write_text(self.path, "".join(strict_json(r) + "\n" for r in self.rows.values()))  # drop torn lines
         self._handle = open(self.path, "a", encoding="utf-8")  # noqa: SIM115 - closed in close()
 
     def add(self, row: dict) -> None:
         self.rows[row["trial"]] = row
-        self._handle.write(json.dumps(row) + "\n")
+        self._handle.write(strict_json(row) + "\n")
         self._handle.flush()
         os.fsync(self._handle.fileno())
 

@@ -22,6 +22,28 @@ class InputError(Exception):
     """A file or option given by the user is not what it must be."""
 
 
+class UndefinedNumber(ValueError):
+    """A figure to be written out is NaN or infinite: it could not be computed."""
+
+
+def strict_json(value: Any, **options: Any) -> str:
+    """JSON text that is strict JSON: numpy numbers become plain ones, and a NaN or infinity
+    anywhere is an `UndefinedNumber` naming where it sits, never written."""
+    return json.dumps(_plain(value, "$"), allow_nan=False, **options)
+
+
+def _plain(value: Any, where: str) -> Any:
+    if isinstance(value, dict):
+        return {key: _plain(item, f"{where}.{key}") for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(item, f"{where}[{i}]") for i, item in enumerate(value)]
+    if hasattr(value, "tolist") and not isinstance(value, (str, bytes)):  # numpy scalars and arrays
+        return _plain(value.tolist(), where)
+    if isinstance(value, float) and not math.isfinite(value):
+        raise UndefinedNumber(f"{where} is {value}: it could not be computed")
+    return value
+
+
 def read_text(path: str | Path) -> str:
     path = Path(path)
     try:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -12,6 +11,7 @@ import numpy as np
 
 from firesim.cli import positive_int, rrd_path, seed_int, yaml_out
 from learner.commands import OneLineParser, run_handler
+from learner.inputs import strict_json
 
 PROG = "strategy-game"
 STRATEGY_HELP = "expert (best response), best_tuned, default (everyone attacks, evenly) or a policy file"
@@ -135,7 +135,7 @@ def command_run(args: argparse.Namespace) -> int:
               "ours": {"offense": ours[0].tolist(), "defense": ours[1].tolist()},
               "theirs": {"offense": theirs[0].tolist(), "defense": theirs[1].tolist()}, "score": int(score)}
     if args.json:
-        print(json.dumps(result))
+        print(strict_json(result))
     else:
         print(f"advantages {result['advantages']}\n{name}: offense {result['ours']['offense']}, defense "
               f"{result['ours']['defense']}\n{args.opponent}: offense {result['theirs']['offense']}, defense "
@@ -227,7 +227,7 @@ def command_train(args: argparse.Namespace) -> int:
               "train_agreement": planner.train_agreement_, "weights": policy.weights_by_name(),
               "examples": len(demos), "seconds": time.perf_counter() - start, "out": str(args.out)}
     if args.json:
-        print(json.dumps(result))
+        print(strict_json(result))
     else:
         print(f"trained on {len(demos)} games in {result['seconds']:.2f} s: reproduces "
               f"{planner.train_agreement_:.0%} of the demonstrated placements; policy written to {args.out}")
@@ -252,7 +252,7 @@ def run_comparison(opponent_name: str, policy_path: str, trials: int, seed: int,
 def command_compare(args: argparse.Namespace) -> int:
     summary = run_comparison(args.opponent, args.policy, args.trials, args.seed, args.out)
     if args.json:
-        print(json.dumps(summary))
+        print(strict_json(summary))
     else:
         print(table(summary))
     return 0
@@ -338,7 +338,7 @@ def command_bench(args: argparse.Namespace) -> int:
     decision_ms = 1e3 * (time.perf_counter() - start) / 500
     result = {"games_per_s": games_per_s, "expert_decision_ms": decision_ms}
     if args.json:
-        print(json.dumps(result))
+        print(strict_json(result))
     else:
         print(f"{games_per_s:,.0f} games per second (headless, vectorised); expert {decision_ms:.2f} ms per decision")
     return 0

@@ -7,13 +7,12 @@ each strategy), so differences between rows are the strategies'.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 from scipy import stats
 
-from learner.inputs import atomic_write_text
+from learner.inputs import atomic_write_text, strict_json
 from strategy_game.expert import BestResponse
 from strategy_game.opponents import Opponent, checked_allocation
 from strategy_game.rules import GameParams, draw_advantages, play
@@ -68,8 +67,8 @@ def write_results(out: Path, summary: dict, advantages: np.ndarray, theirs: list
     out.mkdir(parents=True, exist_ok=True)
     lines = []
     for g, a in enumerate(advantages):
-        lines.append(json.dumps({"game": g, "advantages": [round(float(x), 6) for x in a],
+        lines.append(strict_json({"game": g, "advantages": [round(float(x), 6) for x in a],
                                  "opponent": {"offense": theirs[g][0].tolist(), "defense": theirs[g][1].tolist()},
                                  "scores": {name: int(s[g]) for name, s in scores.items()}}))
     atomic_write_text(out / "games.jsonl", "\n".join(lines) + "\n")
-    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
+    atomic_write_text(out / "summary.json", strict_json(summary, indent=1))

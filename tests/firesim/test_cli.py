@@ -7,7 +7,7 @@ import pytest
 
 from firesim.cli import main
 
-BAD = Path(__file__).resolve().parents[3] / "shared" / "acceptance" / "bad"
+BAD = Path(__file__).resolve().parents[1] / "data" / "bad"
 
 
 def test_run_json_carries_the_promised_fields(capsys):
@@ -44,7 +44,6 @@ def test_bad_options_exit_2_with_one_line(argv, capsys):
     assert len(err) == 1 and "error" in err[0]
 
 
-@pytest.mark.skipif(not BAD.exists(), reason="shared bad inputs not present")
 def test_bad_world_file_through_the_console_script():
     bad = BAD / "world_truncated.yaml"
     proc = subprocess.run([sys.executable, "-m", "firesim", "run", "--world", str(bad), "--json"],
@@ -89,7 +88,6 @@ def test_demos_expert_then_show(tmp_path, capsys):
     assert rrd.exists()
 
 
-@pytest.mark.skipif(not BAD.exists(), reason="shared bad inputs not present")
 @pytest.mark.parametrize("name", ["firedemos_empty.yaml", "firedemos_truncated.yaml", "firedemos_wrong_domain.yaml"])
 def test_train_refuses_bad_demonstrations_and_writes_nothing(tmp_path, capsys, name):
     out = tmp_path / "p.yaml"
@@ -98,7 +96,6 @@ def test_train_refuses_bad_demonstrations_and_writes_nothing(tmp_path, capsys, n
     assert len(err) == 1 and name in err[0] and not out.exists()
 
 
-@pytest.mark.skipif(not BAD.exists(), reason="shared bad inputs not present")
 @pytest.mark.parametrize("name", ["firepolicy_length.yaml", "firepolicy_nan.yaml", "firepolicy_wrong_domain.yaml"])
 def test_run_refuses_bad_policies(capsys, name):
     assert main(["run", "--policy", str(BAD / name), "--ticks", "5", "--json"]) == 2

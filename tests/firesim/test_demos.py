@@ -9,7 +9,7 @@ from firesim.features import FEATURE_NAMES
 from learner.inputs import InputError
 from learner.mmp import MaxMarginPlanner
 
-BAD = Path(__file__).resolve().parents[3] / "shared" / "acceptance" / "bad"
+BAD = Path(__file__).resolve().parents[1] / "data" / "bad"
 
 
 def test_the_six_bundled_scenes_each_disagree_with_the_nearest_fire():
@@ -80,7 +80,6 @@ def test_scenes_may_inline_their_world(tmp_path):
     assert demo.scene.burning.tolist() == [False, True] and demo.allocation.tolist() == [1]
 
 
-@pytest.mark.skipif(not BAD.exists(), reason="shared bad inputs not present")
 @pytest.mark.parametrize("name", ["firedemos_empty.yaml", "firedemos_truncated.yaml", "firedemos_wrong_domain.yaml"])
 def test_shared_bad_demonstrations_are_refused(name):
     with pytest.raises(InputError) as error:

@@ -1,15 +1,13 @@
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 import shapely
 
 from firesim.simulation import SimConfig, make_simulation
-from firesim.world import load_world
+from firesim.world_files import load_world
 from learner.inputs import InputError
 
-SHARED = Path(__file__).resolve().parents[3] / "shared"
 LAT0, LON0 = 60.53, 26.94
 
 
@@ -84,9 +82,8 @@ def test_bad_maps_are_refused_with_the_file_named(tmp_path, doc, message):
     assert message in str(error.value) and str(path) in str(error.value)
 
 
-@pytest.mark.skipif(not (SHARED / "maps").exists(), reason="shared maps not present")
 def test_the_kouvola_maps_load_whole():
-    small = load_world(SHARED / "maps" / "kouvola_30.geojson")
-    large = load_world(SHARED / "maps" / "kouvola_120.geojson")
+    small = load_world("kouvola_30")
+    large = load_world("kouvola_120")
     assert small.n_buildings == 30 and large.n_buildings == 120
     assert 200 < small.size[0] < 500 and small.skipped == {}

@@ -4,10 +4,11 @@ import numpy as np
 import pytest
 import yaml
 
-from firesim.world import TownLayout, generate_world, load_world, save_world
+from firesim.world import TownLayout, generate_world
+from firesim.world_files import load_world, save_world
 from learner.inputs import InputError
 
-BAD = Path(__file__).resolve().parents[3] / "shared" / "acceptance" / "bad"
+BAD = Path(__file__).resolve().parents[1] / "data" / "bad"
 
 
 def rect_bounds(footprint):
@@ -90,7 +91,6 @@ def test_bad_worlds_name_the_file_and_field(tmp_path, doc, field):
     assert str(path) in str(error.value) and field in str(error.value)
 
 
-@pytest.mark.skipif(not BAD.exists(), reason="shared bad inputs not present")
 @pytest.mark.parametrize("name", ["world_negative_size.yaml", "world_no_buildings.yaml", "world_not_a_mapping.yaml",
                                   "world_truncated.yaml"])
 def test_shared_bad_worlds_are_refused(name):

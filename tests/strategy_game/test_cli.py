@@ -8,7 +8,7 @@ import pytest
 from strategy_game.cli import main
 from strategy_game.demos import load_game_demos
 
-BAD = Path(__file__).resolve().parents[3] / "shared" / "acceptance" / "bad"
+BAD = Path(__file__).resolve().parents[1] / "data" / "bad"
 
 
 def test_bench_reports_games_per_second(capsys):
@@ -78,7 +78,6 @@ def test_bad_opponents_exit_2(argv, capsys):
     assert "--opponent" in capsys.readouterr().err
 
 
-@pytest.mark.skipif(not BAD.exists(), reason="shared bad inputs not present")
 @pytest.mark.parametrize("name", ["gamedemos_empty.yaml", "gamedemos_wrong_domain.yaml"])
 def test_bad_game_demonstrations_are_refused(tmp_path, capsys, name):
     out = tmp_path / "p.yaml"
