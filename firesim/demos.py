@@ -116,7 +116,7 @@ def bundled_path() -> Path:
 
 def load_demos(path: str | Path) -> DemoSet:
     path = Path(path)
-    top = Fields(read_yaml(path), path)
+    top = Fields(read_yaml(path), path, known=("version", "domain", "worlds", "examples"))
     top.expect_header(DEMOS_VERSION, DOMAIN, "demonstration file")
     worlds: dict[str, World] = {}
     for name, spec in top.get("worlds", as_mapping, "a mapping of world names to worlds", {}).items():
@@ -137,8 +137,9 @@ def _world(spec, path: Path, where: str) -> World:
 
 
 def _demonstration(entry, path: Path, where: str, worlds: dict[str, World]) -> Demonstration:
-    item = Fields(entry, path, where)
-    scene_fields = Fields(item.get("scene", lambda v: v, "a scene mapping"), path, f"{where}.scene")
+    item = Fields(entry, path, where, known=("name", "note", "scene", "allocation"))
+    scene_fields = Fields(item.get("scene", lambda v: v, "a scene mapping"), path, f"{where}.scene",
+                          known=("world", "buildings", "agents"))
     spec = scene_fields.get("world", lambda v: v, "a world name, mapping or file")
     world_name = None
     if isinstance(spec, str) and spec in worlds:
@@ -152,7 +153,7 @@ def _demonstration(entry, path: Path, where: str, worlds: dict[str, World]) -> D
     for bid, state in states.items():
         if str(bid) not in index:
             raise scene_fields.error(f"buildings.{bid}", "expected the id of a building of the scene's world")
-        entry_fields = Fields(state, path, f"{where}.scene.buildings.{bid}")
+        entry_fields = Fields(state, path, f"{where}.scene.buildings.{bid}", known=("health", "burning"))
         b = index[str(bid)]
         health[b] = entry_fields.get("health", fraction, "a health between 0 and 1", 1.0)
         burning[b] = entry_fields.get("burning", boolean, "true or false", False)

@@ -16,6 +16,7 @@ from firesim.world import Building, World
 from learner.inputs import Fields, as_list, atomic_write_text, finite_number, positive_number, read_yaml
 
 WORLD_VERSION = 1
+BUILDING_FIELDS = ("id", "polygon", "holes", "parts", "center", "size")
 
 
 
@@ -78,7 +79,7 @@ def _point(value) -> np.ndarray:
 
 
 def world_from_dict(doc, path: str | Path) -> World:
-    top = Fields(doc, path)
+    top = Fields(doc, path, known=("version", "size", "buildings", "agents", "station", "fires"))
     top.expect_header(WORLD_VERSION)
     width, height = top.get("size", lambda v: [positive_number(x) for x in _pair(v)],
                             "[width, height] in metres, both positive")
@@ -87,7 +88,7 @@ def world_from_dict(doc, path: str | Path) -> World:
         raise top.error("buildings", "expected at least one building, got an empty list")
     buildings, seen = [], set()
     for i, entry in enumerate(raw):
-        item = Fields(entry, path, top.child("buildings", i))
+        item = Fields(entry, path, top.child("buildings", i), known=BUILDING_FIELDS)
         bid = item.get("id", _identifier, "an id (string or integer)")
         if bid in seen:
             raise item.error("id", f"expected a unique id, {bid!r} is used twice")
@@ -121,7 +122,7 @@ def _footprint(item: Fields, width: float, height: float) -> geometry.Footprint:
             raise item.error("parts", "expected at least one part")
         pieces = []
         for j, entry in enumerate(entries):
-            part = Fields(entry, item.path, item.child("parts", j))
+            part = Fields(entry, item.path, item.child("parts", j), known=("polygon", "holes"))
             pieces.append(_polygon_with_holes(part))
         shape = geometry.repaired(MultiPolygon(pieces) if len(pieces) > 1 else pieces[0])
     elif item.has("polygon"):

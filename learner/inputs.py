@@ -7,9 +7,11 @@ line on stderr and exit status 2.
 
 from __future__ import annotations
 
+import difflib
 import json
 import math
 import os
+import stat
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -44,14 +46,31 @@ def _plain(value: Any, where: str) -> Any:
     return value
 
 
+MAX_FILE_BYTES = 64 * 1024 * 1024  # user files are small: a larger one is a mistake or an attack
+MAX_NODES = 2_000_000  # YAML/JSON values in one file
+MAX_DEPTH = 64  # nesting of lists and mappings
+
+
 def read_text(path: str | Path) -> str:
+    """The UTF-8 text of a regular file of at most MAX_FILE_BYTES (never a device or a FIFO,
+    which could be read forever)."""
     path = Path(path)
     try:
-        data = path.read_bytes()
+        info = path.stat()
     except FileNotFoundError:
         raise InputError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a directory, expected a file") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot be read ({exc.strerror})") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise InputError(f"{path}: is a directory, expected a file")
+    if not stat.S_ISREG(info.st_mode):
+        raise InputError(f"{path}: is not a regular file (a device, FIFO or socket), expected a file")
+    if info.st_size > MAX_FILE_BYTES:
+        raise InputError(f"{path}: is {info.st_size / 2**20:.0f} MiB, expected a file of at most "
+                         f"{MAX_FILE_BYTES // 2**20} MiB")
+    try:
+        with open(path, "rb") as handle:
+            data = handle.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
         raise InputError(f"{path}: cannot be read ({exc.strerror})") from None
     if b"\0" in data:
@@ -62,38 +81,130 @@ def read_text(path: str | Path) -> str:
         raise InputError(f"{path}: is not UTF-8 text") from None
 
 
+class _StrictLoader(yaml.SafeLoader):
+    """The safe loader, refusing what a user's data file never needs and an attacker uses:
+    aliases (a kilobyte of nested anchors expands to gigabytes), duplicate keys (the second
+    silently wins), nesting deeper than MAX_DEPTH and more than MAX_NODES values."""
+
+    def __init__(self, stream) -> None:
+        super().__init__(stream)
+        self._nodes = 0
+        self._depth = 0
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            raise yaml.composer.ComposerError(None, None, "aliases (*name) are not allowed in this file",
+                                              event.start_mark)
+        self._nodes += 1
+        if self._nodes > MAX_NODES:
+            raise yaml.composer.ComposerError(None, None, f"more than {MAX_NODES:,} values",
+                                              self.peek_event().start_mark)
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise yaml.composer.ComposerError(None, None, f"nested deeper than {MAX_DEPTH} levels",
+                                                  self.peek_event().start_mark)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            try:
+                duplicate = key in seen
+                seen.add(key)
+            except TypeError:
+                raise yaml.constructor.ConstructorError(None, None, "a mapping key must be a plain value",
+                                                        key_node.start_mark) from None
+            if duplicate:
+                raise yaml.constructor.ConstructorError(None, None, f"duplicate key {short_repr(key)}",
+                                                        key_node.start_mark)
+        return super().construct_mapping(node, deep)
+
+
 def read_yaml(path: str | Path) -> Any:
-    """Parse a YAML (or JSON) file with the safe loader."""
+    """Parse a YAML (or JSON) file with the strict safe loader."""
     text = read_text(path)
     try:
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - _StrictLoader is a SafeLoader
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
         problem = getattr(exc, "problem", None) or "invalid syntax"
         raise InputError(f"{path}: is not valid YAML{where} ({problem})") from None
+    except (ValueError, RecursionError, OverflowError) as exc:  # e.g. an integer of 5,000 digits
+        raise InputError(f"{path}: holds a value that cannot be read ({short_text(str(exc))})") from None
 
 
 def read_json(path: str | Path) -> Any:
     text = read_text(path)
     try:
-        return json.loads(text)
+        return json.loads(text, object_pairs_hook=_unique_keys, parse_constant=_no_constant)
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: is not valid JSON at line {exc.lineno} ({exc.msg})") from None
+    except RecursionError:
+        raise InputError(f"{path}: is nested too deeply to be a data file") from None
+    except ValueError as exc:  # duplicate keys, NaN, integers of thousands of digits
+        raise InputError(f"{path}: {short_text(str(exc))}") from None
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict:
+    result = {}
+    for key, value in pairs:
+        if key in result:
+            raise ValueError(f"duplicate key {short_repr(key)}")
+        result[key] = value
+    return result
+
+
+def _no_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not a JSON number")
+
+
+def short_repr(value: Any, limit: int = 60) -> str:
+    """A repr of at most `limit` characters, built without walking a huge or deep value."""
+    if isinstance(value, (list, tuple)):
+        inner = ", ".join(short_repr(v, limit) for v in value[:4]) + (", ..." if len(value) > 4 else "")
+        text = f"[{inner}]"
+    elif isinstance(value, dict):
+        items = list(value.items())[:3]
+        inner = ", ".join(f"{short_repr(k, 20)}: {short_repr(v, limit)}" for k, v in items)
+        text = "{" + inner + (", ..." if len(value) > 3 else "") + "}"
+    elif isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10**30:
+        text = f"an integer of about {value.bit_length() * math.log10(2):.0f} digits"
+    else:
+        text = repr(value) if not isinstance(value, str) or len(value) <= limit else repr(value[:limit])
+    return short_text(text, limit)
+
+
+def short_text(text: str, limit: int = 200) -> str:
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 class Fields:
-    """Typed access to one mapping of a file, with errors that name file and field."""
+    """Typed access to one mapping of a file, with errors that name file and field.
 
-    def __init__(self, data: Any, path: str | Path, where: str = "") -> None:
+    known: the field names this mapping may have; any other is an error that suggests the
+    nearest known name (a typo must not run as if the field were absent).
+    """
+
+    def __init__(self, data: Any, path: str | Path, where: str = "", known: tuple[str, ...] | None = None) -> None:
         self.path, self.where = str(path), where
         if not isinstance(data, dict):
             raise self.error("", f"expected a mapping, got {type(data).__name__}")
         self.data = data
+        if known is not None:
+            for name in data:
+                if name not in known:
+                    raise self.error(short_text(str(name), 40), f"unknown field{_suggestion(name, known)}; expected "
+                                     f"fields among {', '.join(known)}")
 
     def error(self, name: str, expected: str) -> InputError:
-        field = ".".join(x for x in (self.where, name) if x)
-        return InputError(f"{self.path}: {field + ': ' if field else ''}{expected}")
+        field = short_text(".".join(x for x in (self.where, name) if x), 120)
+        return InputError(f"{self.path}: {field + ': ' if field else ''}{short_text(expected, 300)}")
 
     def has(self, name: str) -> bool:
         return name in self.data and self.data[name] is not None
@@ -105,8 +216,8 @@ class Fields:
             return default
         try:
             return convert(self.data[name])
-        except (TypeError, ValueError):
-            raise self.error(name, f"expected {expected}, got {self.data[name]!r:.60}") from None
+        except (TypeError, ValueError, OverflowError, RecursionError):
+            raise self.error(name, f"expected {expected}, got {short_repr(self.data[name])}") from None
 
     def expect_header(self, version: int, domain: str | None = None, kind: str = "file") -> None:
         """Check the `version` (and `domain`) fields every project file starts with."""
@@ -123,10 +234,15 @@ class Fields:
         return base if index is None else f"{base}[{index}]"
 
 
+def _suggestion(name: Any, known: tuple[str, ...]) -> str:
+    close = difflib.get_close_matches(str(name)[:40], known, n=1, cutoff=0.6)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
 def finite_number(value: Any) -> float:
-    if isinstance(value, bool):
-        raise TypeError("a boolean is not a number")
-    number = float(value)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise TypeError("not a number")
+    number = float(value)  # OverflowError for an integer too large for a float
     if not math.isfinite(number):
         raise ValueError("not finite")
     return number

@@ -22,6 +22,7 @@ import yaml
 
 from learner.inputs import Fields, as_list, atomic_write_text, fraction, read_yaml
 from strategy_game.features import placement_order, task_features
+from strategy_game.rules import GameParams
 
 DOMAIN = "strategy_game"
 VERSION = 1
@@ -35,31 +36,33 @@ class GameDemonstration:
     order: list[int]
 
 
-def load_game_demos(path: str | Path) -> tuple[str, list[GameDemonstration]]:
+def load_game_demos(path: str | Path, params: GameParams = GameParams()) -> tuple[str, list[GameDemonstration]]:
+    """Load and validate game demonstrations: every example places the team's `params.n_agents`
+    agents over `params.passages` passages."""
     path = Path(path)
-    top = Fields(read_yaml(path), path)
+    top = Fields(read_yaml(path), path, known=("version", "domain", "opponent", "examples"))
     top.expect_header(VERSION, DOMAIN, "demonstration file")
     opponent = str(top.get("opponent", str, "the opponent's name", ""))
     raw = top.get("examples", as_list, "a list of examples")
     if not raw:
         raise top.error("examples", "expected at least one example, got an empty list")
-    demos, agents = [], None
+    demos = []
     for i, entry in enumerate(raw):
-        item = Fields(entry, path, top.child("examples", i))
+        item = Fields(entry, path, top.child("examples", i), known=("advantages", "offense", "defense", "order"))
         advantages = item.get("advantages", lambda v: np.array([fraction(x) for x in as_list(v)]),
                               "a list of advantages between 0 and 1")
         p = len(advantages)
-        if p < 2:
-            raise item.error("advantages", "expected at least 2 passages")
+        if p != params.passages:
+            raise item.error("advantages", f"expected {params.passages} passages, got {p}")
         counts = lambda v: np.array([_count(x) for x in as_list(v)], dtype=np.int64)  # noqa: E731
         offense = item.get("offense", counts, f"{p} whole numbers >= 0, one per passage")
         defense = item.get("defense", counts, f"{p} whole numbers >= 0, one per passage")
         if len(offense) != p or len(defense) != p:
             raise item.error("offense", f"expected {p} counts for offense and for defense, one per passage")
         total = int(offense.sum() + defense.sum())
-        agents = total if agents is None else agents
-        if total != agents or total == 0:
-            raise item.error("defense", f"expected the same number of agents in every example ({agents}), got {total}")
+        if total != params.n_agents:
+            raise item.error("offense", f"expected the team's {params.n_agents} agents placed in all, got {total} "
+                                        f"(offense {offense.tolist()}, defense {defense.tolist()})")
         order = placement_order(offense, defense, advantages)
         if item.has("order"):
             given = item.get("order", lambda v: [_count(x) for x in as_list(v)], "a list of task indices")
@@ -91,6 +94,6 @@ def feature_path(demo: GameDemonstration) -> np.ndarray:
 
 
 def _count(value) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 10**6:
         raise ValueError("not a count")
     return value
