@@ -3,60 +3,42 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 
-from learner.commands import OneLineParser, run_handler
+from learner.commands import (
+    OneLineParser,
+    float_option,
+    int_option,
+    output_file,
+    output_folder,
+    refuse_overwriting_inputs,
+    run_command,
+)
 from learner.inputs import InputError, strict_json
 
 PROG = "firesim"
 
 
 # ------------------------------------------------------------------ option types
+# Ranges wide enough for any real study, narrow enough that no option is a memory or time bomb.
 
-
-def _number_option(convert, valid, expected: str):
-    """An argparse type: `convert` the text, then require `valid(value)`; errors say what was expected."""
-    def parse(text: str):
-        try:
-            value = convert(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
-        if not valid(value):
-            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
-        return value
-    return parse
-
-
-positive_int = _number_option(int, lambda v: v >= 1, "a positive integer")
-non_negative_int = _number_option(int, lambda v: v >= 0, "a whole number >= 0")
-seed_int = _number_option(int, lambda v: v >= 0, "a non-negative integer seed")
-positive_float = _number_option(float, lambda v: math.isfinite(v) and v > 0, "a finite number > 0")
-non_negative_float = _number_option(float, lambda v: math.isfinite(v) and v >= 0, "a finite number >= 0")
-
-
-def rrd_path(text: str) -> Path:
-    path = Path(text)
-    if path.suffix != ".rrd":
-        raise argparse.ArgumentTypeError(f"expected a file name ending in .rrd, got {text!r}")
-    if path.exists() and path.is_dir():
-        raise argparse.ArgumentTypeError(f"{text!r} is a directory")
-    return path
-
-
-def out_file(suffixes: tuple[str, ...]):
-    def parse(text: str) -> Path:
-        path = Path(text)
-        if path.suffix not in suffixes:
-            raise argparse.ArgumentTypeError(f"expected a file name ending in {' or '.join(suffixes)}, got {text!r}")
-        if path.is_dir():
-            raise argparse.ArgumentTypeError(f"{text!r} is a directory")
-        return path
-    return parse
-
-
-yaml_out = out_file((".yaml", ".yml"))
+agents_option = int_option(1, 10_000)
+buildings_option = int_option(1, 100_000)
+ticks_option = int_option(1, 1_000_000)
+seed_int = int_option(0, 2**63 - 1)
+trials_option = int_option(1, 100_000)
+workers_option = int_option(1, 256)
+count_option = int_option(1, 10_000)
+iterations_option = int_option(1, 100_000)
+record_trials_option = int_option(0, 1_000)
+tick_option = int_option(1, 1_000_000)
+regularization_option = float_option(0.0, 1e3)
+step_size_option = float_option(0.0, 1e4, low_open=True)
+loss_scale_option = float_option(0.0, 1e4)
+rrd_path = output_file((".rrd",))
+yaml_out = output_file((".yaml", ".yml"))
+png_out = output_file((".png",))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -68,7 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = commands.add_parser("run", help="run one episode", description="Run one disaster-response episode.")
     add_world_options(run)
-    run.add_argument("--ticks", type=positive_int, default=500, help="ticks of 1 s to simulate (default 500)")
+    run.add_argument("--ticks", type=ticks_option, default=500, help="ticks of 1 s to simulate (default 500)")
     run.add_argument("--policy", default="default", help=POLICY_HELP)
     run.add_argument("--record", type=rrd_path, metavar="OUT.rrd", help="write a rerun recording of the episode")
     run.add_argument("--spawn", action="store_true", help="stream to a new rerun viewer instead of a file")
@@ -84,8 +66,8 @@ def build_parser() -> argparse.ArgumentParser:
                               description="Record demonstrations from the privileged expert's episodes, where its "
                                           "choice differs from the nearest fire.")
     add_world_options(expert)
-    expert.add_argument("--count", type=positive_int, required=True, help="demonstrations to record")
-    expert.add_argument("--ticks", type=positive_int, default=500, help="length of each expert episode")
+    expert.add_argument("--count", type=count_option, required=True, help="demonstrations to record")
+    expert.add_argument("--ticks", type=ticks_option, default=500, help="length of each expert episode")
     expert.add_argument("--out", type=yaml_out, required=True, metavar="DEMOS.yaml")
     expert.add_argument("--quiet", action="store_true", help="no progress bar")
     expert.set_defaults(handler=command_demos_expert)
@@ -96,9 +78,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_world_options(author)
     author.add_argument("--out", type=yaml_out, required=True, metavar="DEMOS.yaml",
                         help="demonstration file to append to (created if missing)")
-    author.add_argument("--start", type=positive_int, default=60, help="tick of the first scene (default 60)")
-    author.add_argument("--every", type=positive_int, default=40, help="ticks between scenes (default 40)")
-    author.add_argument("--picture", type=out_file((".png",)), metavar="SCENE.png",
+    author.add_argument("--start", type=tick_option, default=60, help="tick of the first scene (default 60)")
+    author.add_argument("--every", type=tick_option, default=40, help="ticks between scenes (default 40)")
+    author.add_argument("--picture", type=png_out, metavar="SCENE.png",
                         help="where the scene's picture goes (default: beside --out)")
     author.set_defaults(handler=command_demos_author)
     show = kinds.add_parser("show", help="turn demonstrations into a recording",
@@ -113,14 +95,14 @@ def build_parser() -> argparse.ArgumentParser:
                                 description="Learn the market's bias from demonstrations by Maximum Margin Planning.")
     train.add_argument("--demos", action="append", metavar="DEMOS.yaml",
                        help="demonstration file (repeatable; default: the six bundled scenes)")
-    train.add_argument("--iterations", type=positive_int, default=500, help="subgradient steps (default 500)")
-    train.add_argument("--regularization", type=non_negative_float, default=TRAINING["regularization"],
+    train.add_argument("--iterations", type=iterations_option, default=500, help="subgradient steps (default 500)")
+    train.add_argument("--regularization", type=regularization_option, default=TRAINING["regularization"],
                        help=f"lambda (default {TRAINING['regularization']})")
-    train.add_argument("--step-size", type=positive_float, default=TRAINING["step_size"],
+    train.add_argument("--step-size", type=step_size_option, default=TRAINING["step_size"],
                        help=f"seconds of bias per unit of feature per step (default {TRAINING['step_size']})")
     train.add_argument("--schedule", choices=("constant", "sqrt", "inverse"), default=TRAINING["schedule"],
                        help="step size: constant, step/sqrt(t), or 1/(lambda t) (default constant)")
-    train.add_argument("--loss-scale", type=non_negative_float, default=TRAINING["loss_scale"],
+    train.add_argument("--loss-scale", type=loss_scale_option, default=TRAINING["loss_scale"],
                        help=f"margin in seconds per responder sent elsewhere (default {TRAINING['loss_scale']})")
     train.add_argument("--no-averaging", action="store_true", help="return the last iterate, not the tail average")
     train.add_argument("--inference", choices=("auction", "optimal"), default="auction",
@@ -136,16 +118,16 @@ def build_parser() -> argparse.ArgumentParser:
                                               "and write trials.jsonl, summary.json and histogram.png to --out.")
     compare.add_argument("--policy", required=True, help=POLICY_HELP)
     compare.add_argument("--baseline", default="default", help="the policy to beat (default: default)")
-    compare.add_argument("--trials", type=positive_int, default=100, help="paired trials (default 100)")
-    compare.add_argument("--ticks", type=positive_int, default=500, help="ticks per episode (default 500)")
+    compare.add_argument("--trials", type=trials_option, default=100, help="paired trials (default 100)")
+    compare.add_argument("--ticks", type=ticks_option, default=500, help="ticks per episode (default 500)")
     add_world_options(compare)
-    compare.add_argument("--workers", type=positive_int, help="worker processes (default: all cores)")
+    compare.add_argument("--workers", type=workers_option, help="worker processes (default: all cores)")
     compare.add_argument("--executor", choices=("local", "dask"), default="local",
                          help="local process pool, or dask.distributed (default local)")
     compare.add_argument("--scheduler", metavar="ADDRESS",
                          help="with --executor dask: an existing scheduler (default: start a LocalCluster)")
-    compare.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the results")
-    compare.add_argument("--record-trials", type=non_negative_int, default=0, metavar="K",
+    compare.add_argument("--out", type=output_folder, required=True, metavar="DIR", help="folder for the results")
+    compare.add_argument("--record-trials", type=record_trials_option, default=0, metavar="K",
                          help="write side-by-side recordings of the first K trials into --out")
     compare.add_argument("--resume", action="store_true", help="continue an interrupted comparison in --out")
     compare.add_argument("--json", action="store_true", help="print the summary as one JSON object on stdout")
@@ -156,11 +138,11 @@ def build_parser() -> argparse.ArgumentParser:
                                description="Train on the six bundled demonstrations, compare learned against "
                                            "default over paired trials on all cores, record a telling trial side "
                                            "by side, and print our figures beside the paper's.")
-    demo.add_argument("--trials", type=positive_int, default=100, help="paired trials (default 100)")
-    demo.add_argument("--ticks", type=positive_int, default=500, help="ticks per episode (default 500)")
-    demo.add_argument("--workers", type=positive_int, help="worker processes (default: all cores)")
+    demo.add_argument("--trials", type=trials_option, default=100, help="paired trials (default 100)")
+    demo.add_argument("--ticks", type=ticks_option, default=500, help="ticks per episode (default 500)")
+    demo.add_argument("--workers", type=workers_option, help="worker processes (default: all cores)")
     demo.add_argument("--seed", type=seed_int, default=2010, help="seed of the comparison (default 2010)")
-    demo.add_argument("--out", type=Path, default=Path("recordings"), metavar="DIR",
+    demo.add_argument("--out", type=output_folder, default=Path("recordings"), metavar="DIR",
                       help="where firesim_demo.rrd and the firesim_demo/ results go (default recordings)")
     demo.add_argument("--quiet", action="store_true", help="no progress bar")
     demo.set_defaults(handler=command_demo)
@@ -186,10 +168,16 @@ def add_world_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--world", default="random", metavar="random|NAME|FILE",
                         help="a generated town (default), a bundled map by name (see `firesim maps`), a world file "
                              "(YAML) or OpenStreetMap footprints (.geojson)")
-    parser.add_argument("--agents", type=positive_int, default=3, help="responders (default 3)")
-    parser.add_argument("--buildings", type=positive_int, default=18,
+    parser.add_argument("--agents", type=agents_option, default=3, help="responders (default 3)")
+    parser.add_argument("--buildings", type=buildings_option, default=18,
                         help="buildings in a generated town (default 18)")
     parser.add_argument("--seed", type=seed_int, default=0, help="seed of the episode (default 0)")
+
+
+def _world_files(args: argparse.Namespace) -> list[Path]:
+    from firesim.maps import resolve_world_path
+
+    return [] if args.world == "random" else [resolve_world_path(args.world)]
 
 
 def world_spec(args: argparse.Namespace):
@@ -261,6 +249,7 @@ def command_demos_expert(args: argparse.Namespace) -> int:
     from firesim.simulation import SimConfig
     from learner.progress import Progress
 
+    refuse_overwriting_inputs({"--out": args.out}, {"--world": _world_files(args)})
     config = replace(SimConfig(), n_agents=args.agents, ticks=args.ticks)
     world = world_spec(args)
     with Progress(args.count, "expert demonstrations", enabled=None if not args.quiet else False) as bar:
@@ -279,9 +268,10 @@ def command_demos_author(args: argparse.Namespace) -> int:
     from firesim.demos import load_demos
     from firesim.simulation import SimConfig
 
+    picture = args.picture or args.out.with_suffix(".scene.png")
+    refuse_overwriting_inputs({"--out": args.out, "--picture": picture}, {"--world": _world_files(args)})
     if args.out.exists():
         load_demos(args.out)  # refuse to append to a broken file before asking anything
-    picture = args.picture or args.out.with_suffix(".scene.png")
     config = SimConfig(n_agents=args.agents)
     added = author(args.out, config, args.seed, world_spec(args), args.buildings, args.start, args.every, picture)
     print(f"{added} example(s) added to {args.out}")
@@ -314,6 +304,7 @@ def command_train(args: argparse.Namespace) -> int:
     from learner.progress import Progress
 
     paths = args.demos or [str(bundled_path())]
+    refuse_overwriting_inputs({"--out": args.out, "--record": args.record}, {"--demos": [Path(p) for p in paths]})
     demos = [d for path in paths for d in load_demos(path).demonstrations]
     pricer = ScenePricer()
     examples = [pricer.example(d, inference=args.inference) for d in demos]
@@ -481,9 +472,7 @@ def command_bench(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    hint = " (finished trials are kept: run again with --resume)" if args.command == "compare" else ""
-    return run_handler(PROG, args, hint)
+    return run_command(PROG, build_parser, argv, {"compare": " (finished trials are kept: run again with --resume)"})
 
 
 if __name__ == "__main__":

@@ -42,6 +42,7 @@ from learner.inputs import (
     finite_number,
     fraction,
     read_yaml,
+    short_repr,
 )
 
 DOMAIN = "firesim"
@@ -170,7 +171,8 @@ def _demonstration(entry, path: Path, where: str, worlds: dict[str, World]) -> D
         if target is None:
             raise item.error("allocation", f"expected a building for responder a{i} (one per agent)")
         if str(target) not in index:
-            raise item.error(f"allocation.a{i}", f"expected a building id of the scene's world, got {target!r}")
+            raise item.error(f"allocation.a{i}",
+                             f"expected a building id of the scene's world, got {short_repr(target)}")
         if health[index[str(target)]] <= 0:
             raise item.error(f"allocation.a{i}", f"expected a building with value left, {target} has none")
         allocation[i] = index[str(target)]

@@ -21,6 +21,7 @@ import numpy as np
 from shapely.geometry import MultiPolygon
 
 from firesim import geometry
+from firesim.grid import DEFAULT_CELL, check_world_fits
 from firesim.world import Building, World
 from learner.inputs import InputError, read_json
 
@@ -92,6 +93,7 @@ def load_geojson(path: str | Path) -> World:
         buildings.append(Building(bid, moved))
     high = np.max([b.footprint.bounds[2:] for b in buildings], axis=0)
     size = (float(high[0] + MARGIN), float(high[1] + MARGIN))
+    check_world_fits(size, DEFAULT_CELL, len(buildings), sum(b.area for b in buildings), source=str(path))
     return World(size=size, buildings=tuple(buildings), skipped={k: v for k, v in skipped.items() if v})
 
 

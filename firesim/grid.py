@@ -16,9 +16,40 @@ import shapely
 from scipy import sparse
 from scipy.sparse.csgraph import connected_components
 
-from firesim.world import World
+from firesim.world import World, WorldError
 
 FREE = -1
+DEFAULT_CELL = 2.0  # metres per grid cell
+MAX_WORLD_BYTES = 4 * 2**30  # grid, heat kernel and navigation fields of one world
+_GRID_BYTES_PER_CELL = 200  # owner, passability, moves, neighbours, centres, the graph's edges
+_KERNEL_BYTES_PER_BURNABLE_CELL = 113 * 12  # ~113 neighbours within 12 m at 2 m cells, CSR float + index
+_LAZY_FIELDS = 64  # fields a large (lazily priced) world typically computes
+EAGER_LIMIT = 300  # buildings; up to this every navigation field is computed
+
+
+def world_bytes(size: tuple[float, float], cell: float, n_buildings: int, built_area: float) -> float:
+    """The memory a world's grid, heat kernel and navigation fields need, estimated before any allocation."""
+    cells = (size[0] / cell + 1.0) * (size[1] / cell + 1.0)  # float: a size near 1e308 must not overflow
+    fields = n_buildings if n_buildings <= EAGER_LIMIT else _LAZY_FIELDS
+    return cells * (_GRID_BYTES_PER_CELL + 4.0 * fields) + built_area / cell**2 * _KERNEL_BYTES_PER_BURNABLE_CELL
+
+
+def check_world_fits(size: tuple[float, float], cell: float, n_buildings: int, built_area: float,
+                     source: str = "") -> None:
+    """Refuse, with the figure, a world that would not fit in memory (`source` names its file)."""
+    need = world_bytes(size, cell, n_buildings, built_area)
+    if need > MAX_WORLD_BYTES:
+        width, height = size
+        prefix = f"{source}: " if source else ""
+        raise WorldError(f"{prefix}a world of {width:,.0f} x {height:,.0f} m with {n_buildings:,} buildings needs "
+                         f"about {min(need / 2**30, 1e18):,.1f} GiB of grid and navigation fields at {cell:g} m cells; at most "
+                         f"{MAX_WORLD_BYTES / 2**30:g} GiB fits (about {_fitting_side(cell, n_buildings):,.0f} m "
+                         "square)")
+
+
+def _fitting_side(cell: float, n_buildings: int) -> float:
+    fields = n_buildings if n_buildings <= EAGER_LIMIT else _LAZY_FIELDS
+    return math.sqrt(MAX_WORLD_BYTES / (_GRID_BYTES_PER_CELL + 4.0 * fields)) * cell
 
 
 @dataclass(frozen=True)
@@ -60,6 +91,7 @@ def rasterise(world: World, cell: float, agent_radius: float, reach: float) -> G
     ground. A building with no free cell within reach (drawn inside another) is worked on from
     the ring of the group of footprints it touches.
     """
+    check_world_fits(world.size, cell, world.n_buildings, sum(b.area for b in world.buildings))
     cols = max(1, math.ceil(world.size[0] / cell))
     rows = max(1, math.ceil(world.size[1] / cell))
     owner = np.full((rows, cols), FREE, dtype=np.int32)

@@ -21,12 +21,11 @@ from scipy import sparse
 from scipy.ndimage import distance_transform_edt
 from scipy.sparse.csgraph import dijkstra
 
-from firesim.grid import Grid
+from firesim.grid import EAGER_LIMIT, Grid
 
 # Neighbour offsets (d_row, d_col); the first four are orthogonal, the last four diagonal.
 _OFFSETS = np.array([(0, 1), (1, 0), (0, -1), (-1, 0), (1, 1), (1, -1), (-1, -1), (-1, 1)])
 _DIAGONAL_NEEDS = {4: (0, 1), 5: (1, 2), 6: (2, 3), 7: (3, 0)}  # orthogonal moves a diagonal passes
-EAGER_LIMIT = 300  # buildings; up to this every price is exact
 
 
 class NavigationFields:

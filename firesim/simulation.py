@@ -13,12 +13,12 @@ import numpy as np
 
 from firesim import fire as firemodel
 from firesim.features import TaskFeatures, TaskFeaturizer, WorldGeometry, world_geometry
-from firesim.grid import Grid, rasterise
+from firesim.grid import DEFAULT_CELL, Grid, rasterise
 from firesim.navigation import NavigationFields
 from firesim.physics import ResponderPhysics
 from firesim.policy import DefaultPolicy, Policy
 from firesim.tasks import TaskMarket, price_tasks
-from firesim.world import World, generate_world
+from firesim.world import World, WorldError, generate_world
 from firesim.world_files import load_world
 from market import sequential_auction
 
@@ -31,7 +31,7 @@ class SimConfig:
     ticks: int = 500
     dt: float = 1.0  # seconds per tick
     substeps: int = 2  # physics steps per tick (0.5 s each moves an agent at most 2 m, half a thin wall)
-    cell: float = 2.0  # metres per grid cell
+    cell: float = DEFAULT_CELL  # metres per grid cell
     agent_speed: float = 4.0  # metres per second
     agent_radius: float = 0.6  # metres
     reach: float = 3.0  # metres from a wall within which a responder works on the building
@@ -111,7 +111,8 @@ class Simulation:
         """Snap start points to distinct passable cell centres (agents must not start in walls)."""
         free = np.flatnonzero(self.grid.passable.ravel())
         if free.size < len(points):
-            raise ValueError("the world has no room for the responders")
+            raise WorldError(f"the world has room for {free.size} responders (free cells clear of every wall), "
+                             f"not {len(points)}")
         centres = self.grid.centres(free)
         taken: set[int] = set()
         snapped = []

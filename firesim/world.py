@@ -14,6 +14,11 @@ import numpy as np
 from shapely.geometry import MultiPolygon, Polygon
 
 from firesim import geometry
+from learner.inputs import InputError
+
+
+class WorldError(InputError):
+    """A world that cannot be simulated: too large to fit in memory, or with no room for the responders."""
 
 
 @dataclass(frozen=True)
@@ -114,17 +119,25 @@ def generate_world(n_buildings: int, rng: np.random.Generator, layout: TownLayou
     return World(size=(side, side), buildings=buildings, fires=fires)
 
 
+_CROWDED_ATTEMPTS = 20_000  # draws before a full block lets its buildings shrink below min_side
+_SMALLEST_SIDE = 1.0  # metres
+
+
 def _fill_block(x0: float, y0: float, side: float, count: int, rng: np.random.Generator,
                 layout: TownLayout) -> list[np.ndarray]:
     """Place `count` non-overlapping rectangles (at least min_gap apart) in a square block."""
     placed: list[np.ndarray] = []
-    max_side = layout.max_side
+    max_side, min_side = layout.max_side, layout.min_side
     attempts = 0
     while len(placed) < count:
         attempts += 1
         if attempts % 200 == 0:  # crowded block: make the remaining buildings smaller
-            max_side = max(layout.min_side, max_side * 0.8)
-        w, h = rng.uniform(layout.min_side, max_side, size=2)
+            max_side = max(min_side, max_side * 0.8)
+        if attempts % _CROWDED_ATTEMPTS == 0:  # a block too full even for the smallest: allow smaller still
+            min_side = max(min_side * 0.5, _SMALLEST_SIDE)
+            if min_side == _SMALLEST_SIDE and attempts > 4 * _CROWDED_ATTEMPTS:
+                raise WorldError(f"cannot place {count} buildings in a block of {side:.0f} m")
+        w, h = rng.uniform(min_side, max_side, size=2)
         x = rng.uniform(x0, x0 + side - w)
         y = rng.uniform(y0, y0 + side - h)
         rect = np.array([x, y, x + w, y + h])
@@ -135,4 +148,4 @@ def _fill_block(x0: float, y0: float, side: float, count: int, rng: np.random.Ge
     return placed
 
 
-__all__ = ["Building", "World", "TownLayout", "generate_world"]
+__all__ = ["Building", "World", "WorldError", "TownLayout", "generate_world"]

@@ -11,9 +11,18 @@ from shapely.geometry import MultiPolygon, Polygon
 
 from firesim import geometry
 from firesim.geojson import is_geojson, load_geojson
+from firesim.grid import DEFAULT_CELL, check_world_fits
 from firesim.maps import resolve_world_path
 from firesim.world import Building, World
-from learner.inputs import Fields, as_list, atomic_write_text, finite_number, positive_number, read_yaml
+from learner.inputs import (
+    Fields,
+    as_list,
+    atomic_write_text,
+    finite_number,
+    positive_number,
+    read_yaml,
+    short_repr,
+)
 
 WORLD_VERSION = 1
 BUILDING_FIELDS = ("id", "polygon", "holes", "parts", "center", "size")
@@ -86,12 +95,13 @@ def world_from_dict(doc, path: str | Path) -> World:
     raw = top.get("buildings", as_list, "a list of buildings")
     if not raw:
         raise top.error("buildings", "expected at least one building, got an empty list")
+    check_world_fits((width, height), DEFAULT_CELL, len(raw), 0.0, source=str(path))
     buildings, seen = [], set()
     for i, entry in enumerate(raw):
         item = Fields(entry, path, top.child("buildings", i), known=BUILDING_FIELDS)
         bid = item.get("id", _identifier, "an id (string or integer)")
         if bid in seen:
-            raise item.error("id", f"expected a unique id, {bid!r} is used twice")
+            raise item.error("id", f"expected a unique id, {short_repr(bid)} is used twice")
         seen.add(bid)
         footprint = _footprint(item, width, height)
         buildings.append(Building(bid, footprint))
@@ -105,10 +115,12 @@ def world_from_dict(doc, path: str | Path) -> World:
     station = None
     if top.has("station"):
         station = tuple(top.get("station", _point, "[x, y] inside the world"))
+        if not (0 <= station[0] <= width and 0 <= station[1] <= height):
+            raise top.error("station", f"expected a point inside the world [0, {width:g}] x [0, {height:g}]")
     fires = tuple(top.get("fires", lambda v: [_identifier(x) for x in as_list(v)], "a list of building ids", []))
     unknown = [f for f in fires if f not in seen]
     if unknown:
-        raise top.error("fires", f"expected ids of buildings, {unknown[0]!r} is not one")
+        raise top.error("fires", f"expected ids of buildings, {short_repr(unknown[0])} is not one")
     return World(size=(width, height), buildings=tuple(buildings), agent_starts=agents, station=station,
                  fires=fires)
 

@@ -1,32 +1,145 @@
-"""Plumbing shared by the command lines: one-line argparse errors, and running a handler
-with user errors as exit status 2 and Ctrl-C as exit status 130, never a traceback."""
+"""Plumbing shared by the command lines: one-line argparse errors, option types with ranges,
+output paths checked before any work, and running a handler with user errors as exit status 2
+and Ctrl-C or SIGTERM as exit status 130, never a traceback."""
 
 from __future__ import annotations
 
 import argparse
+import math
+import os
+import signal
 import sys
+import warnings
+from collections.abc import Callable
+from pathlib import Path
 
-from learner.inputs import InputError, UndefinedNumber
+from learner.inputs import InputError, UndefinedNumber, short_repr, short_text
 
 
 class OneLineParser(argparse.ArgumentParser):
     """argparse, but errors are one line: 'firesim run: error: --ticks: expected ...'."""
 
     def error(self, message: str) -> None:  # noqa: D102
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        self.exit(2, f"{self.prog}: error: {short_text(message, 300)}\n")
 
 
-def run_handler(prog: str, args: argparse.Namespace, interrupted_hint: str = "") -> int:
-    """Call `args.handler(args)`; an InputError prints one line and returns 2."""
-    command = " ".join(x for x in (prog, args.command, getattr(args, "demos_command", None)) if x)
+# ------------------------------------------------------------------ option types
+
+
+def int_option(low: int, high: int) -> Callable[[str], int]:
+    """An argparse type for a whole number in [low, high]; the error says the range."""
+    expected = f"a whole number from {low:,} to {high:,}"
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {short_repr(text)}") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {short_repr(text)}")
+        return value
+    return parse
+
+
+def float_option(low: float, high: float, low_open: bool = False) -> Callable[[str], float]:
+    """An argparse type for a finite number in [low, high] (or (low, high] with low_open)."""
+    expected = f"a number {'>' if low_open else '>='} {low:g} and <= {high:g}"
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {short_repr(text)}") from None
+        if not math.isfinite(value) or not (low < value if low_open else low <= value) or value > high:
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {short_repr(text)}")
+        return value
+    return parse
+
+
+def _under_a_file(path: Path) -> Path | None:
+    """The first existing ancestor of `path` that is not a folder, if any."""
+    for parent in path.absolute().parents:
+        if parent.exists():
+            return None if parent.is_dir() else parent
+    return None
+
+
+def output_file(suffixes: tuple[str, ...]) -> Callable[[str], Path]:
+    """An argparse type for a file to write: the right suffix, not a folder, not under a file."""
+    def parse(text: str) -> Path:
+        path = Path(text)
+        if path.suffix not in suffixes:
+            raise argparse.ArgumentTypeError(f"expected a file name ending in {' or '.join(suffixes)}, "
+                                             f"got {short_repr(text)}")
+        if path.is_dir():
+            raise argparse.ArgumentTypeError(f"{short_repr(text)} is a folder, expected a file to write")
+        blocker = _under_a_file(path)
+        if blocker is not None:
+            raise argparse.ArgumentTypeError(f"cannot write {short_repr(text)}: {short_repr(str(blocker))} is a "
+                                             "file, not a folder")
+        return path
+    return parse
+
+
+def output_folder(text: str) -> Path:
+    """An argparse type for a folder to write into: a folder or nothing yet, not under a file."""
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{short_repr(text)} is a file, expected a folder")
+    blocker = _under_a_file(path)
+    if blocker is not None:
+        raise argparse.ArgumentTypeError(f"cannot make {short_repr(text)}: {short_repr(str(blocker))} is a file, "
+                                         "not a folder")
+    return path
+
+
+def refuse_overwriting_inputs(outputs: dict[str, Path | None], inputs: dict[str, list[Path]]) -> None:
+    """Refuse, before any work, an output that is one of the inputs or another output."""
+    seen: dict[Path, str] = {}
+    for option, paths in inputs.items():
+        for path in paths:
+            seen.setdefault(Path(path).resolve(), option)
+    for option, path in outputs.items():
+        if path is None:
+            continue
+        resolved = Path(path).resolve()
+        if resolved in seen:
+            raise InputError(f"{option}: {short_repr(str(path))} is also given as {seen[resolved]}; "
+                             "choose another file so the input is kept")
+        seen[resolved] = option
+
+
+# ------------------------------------------------------------------ running a command
+
+
+def _terminate(signum, frame) -> None:
+    raise KeyboardInterrupt  # SIGTERM (a scheduler, a container stop) ends a command as Ctrl-C does
+
+
+def run_command(prog: str, build_parser: Callable[[], argparse.ArgumentParser], argv: list[str] | None,
+                interrupted_hints: dict[str, str] | None = None) -> int:
+    """Parse `argv` and call `args.handler(args)`: an InputError prints one line and returns 2,
+    Ctrl-C or SIGTERM returns 130, wherever it arrives (start-up included)."""
+    command = prog
     try:
-        return args.handler(args)
+        signal.signal(signal.SIGTERM, _terminate)
+        args = build_parser().parse_args(argv)
+        command = " ".join(x for x in (prog, args.command, getattr(args, "demos_command", None)) if x)
+        with warnings.catch_warnings():
+            # Figures are validated where they are written (strict JSON); numpy's warnings on
+            # hostile input would only be noise before the one error line.
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return args.handler(args)
     except InputError as exc:
-        print(f"{command}: error: {exc}", file=sys.stderr)
+        print(f"{command}: error: {short_text(str(exc), 400)}", file=sys.stderr)
         return 2
     except UndefinedNumber as exc:
-        print(f"{command}: error: {exc}", file=sys.stderr)
+        print(f"{command}: error: {short_text(str(exc), 400)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print(f"\n{command}: interrupted{interrupted_hint}", file=sys.stderr)
+        hint = (interrupted_hints or {}).get(command.split(" ")[1] if " " in command else "", "")
+        print(f"\n{command}: interrupted{hint}", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `firesim ... | head`: the reader left; not an error of ours
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0

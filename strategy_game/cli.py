@@ -9,11 +9,23 @@ from pathlib import Path
 
 import numpy as np
 
-from firesim.cli import positive_int, rrd_path, seed_int, yaml_out
-from learner.commands import OneLineParser, run_handler
+from learner.commands import (
+    OneLineParser,
+    int_option,
+    output_file,
+    output_folder,
+    refuse_overwriting_inputs,
+    run_command,
+)
 from learner.inputs import strict_json
 
 PROG = "strategy-game"
+seed_int = int_option(0, 2**63 - 1)
+count_option = int_option(1, 100_000)
+iterations_option = int_option(1, 100_000)
+trials_option = int_option(1, 1_000_000)
+rrd_path = output_file((".rrd",))
+yaml_out = output_file((".yaml", ".yml"))
 STRATEGY_HELP = "expert (best response), best_tuned, default (everyone attacks, evenly) or a policy file"
 PAPER = {"sneaky": {"best_tuned": (-0.075, -5, 3), "learned": (1.11, -2, 7)},
          "blitz": {"best_tuned": (-0.28, -4, 3), "learned": (0.29, -1, 2)}}
@@ -49,7 +61,7 @@ def build_parser() -> argparse.ArgumentParser:
     expert = kinds.add_parser("expert", help="the expert's best responses",
                               description="Record the expert's best response in COUNT games, with placement order.")
     expert.add_argument("--opponent", required=True, help=opponent_help)
-    expert.add_argument("--count", type=positive_int, default=16)
+    expert.add_argument("--count", type=count_option, default=16)
     expert.add_argument("--seed", type=seed_int, default=0)
     expert.add_argument("--out", type=yaml_out, required=True, metavar="DEMOS.yaml")
     expert.set_defaults(handler=command_demos_expert)
@@ -57,7 +69,7 @@ def build_parser() -> argparse.ArgumentParser:
     train = commands.add_parser("train", help="learn a counter-strategy (sequential MMP)",
                                 description="Learn the market's bias from game demonstrations.")
     train.add_argument("--demos", required=True, metavar="DEMOS.yaml")
-    train.add_argument("--iterations", type=positive_int, default=500)
+    train.add_argument("--iterations", type=iterations_option, default=500)
     train.add_argument("--out", type=yaml_out, required=True, metavar="POLICY.yaml")
     train.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     train.set_defaults(handler=command_train)
@@ -66,16 +78,16 @@ def build_parser() -> argparse.ArgumentParser:
                                   description="Play every strategy against the opponent on the same games.")
     compare.add_argument("--opponent", required=True, help=opponent_help)
     compare.add_argument("--policy", required=True, metavar="POLICY.yaml", help="the learned policy")
-    compare.add_argument("--trials", type=positive_int, default=200)
+    compare.add_argument("--trials", type=trials_option, default=200)
     compare.add_argument("--seed", type=seed_int, default=0)
-    compare.add_argument("--out", type=Path, required=True, metavar="DIR")
+    compare.add_argument("--out", type=output_folder, required=True, metavar="DIR")
     compare.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     compare.set_defaults(handler=command_compare)
 
     demo = commands.add_parser("demo", help="the paper's Table I: train against both opponents and compare",
                                description="From 16 expert demonstrations per opponent, learn counter-strategies, "
                                            "compare over 200 games and print Table I beside the paper's.")
-    demo.add_argument("--out", type=Path, default=Path("recordings"), metavar="DIR")
+    demo.add_argument("--out", type=output_folder, default=Path("recordings"), metavar="DIR")
     demo.add_argument("--seed", type=seed_int, default=2010)
     demo.set_defaults(handler=command_demo)
 
@@ -217,6 +229,7 @@ def command_train(args: argparse.Namespace) -> int:
     from strategy_game.demos import load_game_demos
     from strategy_game.learning import train
 
+    refuse_overwriting_inputs({"--out": args.out}, {"--demos": [Path(args.demos)]})
     opponent, demos = load_game_demos(args.demos)
     start = time.perf_counter()
     policy, planner = train(demos, args.iterations)
@@ -345,7 +358,7 @@ def command_bench(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run_handler(PROG, build_parser().parse_args(argv))
+    return run_command(PROG, build_parser, argv)
 
 
 if __name__ == "__main__":
