@@ -41,8 +41,8 @@ def check_world_fits(size: tuple[float, float], cell: float, n_buildings: int, b
     if need > MAX_WORLD_BYTES:
         width, height = size
         prefix = f"{source}: " if source else ""
-        raise WorldError(f"{prefix}a world of {width:,.0f} x {height:,.0f} m with {n_buildings:,} buildings needs "
-                         f"about {min(need / 2**30, 1e18):,.1f} GiB of grid and navigation fields at {cell:g} m cells; at most "
+        raise WorldError(f"{prefix}a world of {width:,.5g} x {height:,.5g} m with {n_buildings:,} buildings needs "
+                         f"about {need / 2**30:,.5g} GiB of grid and navigation fields at {cell:g} m cells; at most "
                          f"{MAX_WORLD_BYTES / 2**30:g} GiB fits (about {_fitting_side(cell, n_buildings):,.0f} m "
                          "square)")
 
