@@ -11,7 +11,7 @@ from firesim.policy import resolve_policy
 from firesim.simulation import EpisodeSeeds, SimConfig, WorldModel, make_simulation, run_episode
 from firesim.world import World, generate_world
 from firesim.world_files import load_world
-from learner.evaluation import TrialLog, read_rows, run_trials, trial_seeds, write_histogram
+from learner.evaluation import TrialLog, TrialRunner, file_digest, read_rows, trial_seeds, write_histogram
 from learner.inputs import atomic_write_text, strict_json
 from learner.statistics import paired_summary
 
@@ -55,25 +55,37 @@ def fire_trial(index: int, seed: int, spec: FireTrialSpec) -> dict:
 def compare(spec: FireTrialSpec, trials: int, seed: int, out: Path, executor: str = "local",
             workers: int | None = None, scheduler: str | None = None, resume: bool = False,
             on_row=None) -> dict:
-    """Run (or finish) a comparison into `out`; returns the summary (also written to summary.json)."""
-    settings = dict(asdict(spec), trials=trials, seed=seed)
-    log = TrialLog(out, settings, resume)
+    """Run (or finish) a comparison into `out`; returns the summary (also written to summary.json).
+
+    Everything is checked (settings, the folder, the scheduler) before anything is written.
+    """
+    settings = dict(asdict(spec), trials=trials, seed=seed, digests=policy_digests(spec))
     seeds = trial_seeds(seed, trials)
-    missing = [i for i in range(trials) if i not in log.rows]
-    if on_row is not None and len(log.rows):
-        on_row(len(log.rows))
+    runner = TrialRunner(executor, workers, scheduler, trials)
     try:
-        for row in run_trials(fire_trial, spec, seeds, missing, executor, workers, scheduler):
-            log.add(row)
-            if on_row is not None:
-                on_row(1)
+        log = TrialLog(out, settings, resume, seeds)
+        missing = [i for i in range(trials) if i not in log.rows]
+        if on_row is not None and len(log.rows):
+            on_row(len(log.rows))
+        try:
+            for row in runner.run(fire_trial, spec, seeds, missing):
+                if log.add(row) and on_row is not None:
+                    on_row(1)
+        finally:
+            log.close()
     finally:
-        log.close()
+        runner.close()
     return summarise(spec, out, seed)
 
 
+def policy_digests(spec: FireTrialSpec) -> dict[str, str]:
+    """sha256 of each policy file of the comparison: a resumed batch must use the same policies."""
+    return {role: file_digest(name) for role, name in (("policy", spec.policy), ("baseline", spec.baseline))
+            if name not in ("default", "expert")}
+
+
 def summarise(spec: FireTrialSpec, out: Path, seed: int) -> dict:
-    rows = sorted(read_rows(out / "trials.jsonl"), key=lambda r: r["trial"])
+    rows = read_rows(out / "trials.jsonl")
     policy = np.array([r["policy"] for r in rows])
     baseline = np.array([r["baseline"] for r in rows])
     summary = paired_summary(policy, baseline, np.random.default_rng(seed))
