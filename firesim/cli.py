@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from contextlib import contextmanager
 from pathlib import Path
 
 from learner.commands import (
@@ -371,8 +370,7 @@ def command_compare(args: argparse.Namespace) -> int:
     world_spec(args)  # validate a world file before any work
     spec = FireTrialSpec(_checked_policy(args.policy, "--policy"), _checked_policy(args.baseline, "--baseline"),
                          args.ticks, args.agents, args.buildings, world)
-    with Progress(args.trials, "firesim compare", enabled=None if not args.quiet else False) as bar, \
-            evaluation_errors_as_options(args):
+    with Progress(args.trials, "firesim compare", enabled=None if not args.quiet else False) as bar:
         summary = compare(spec, args.trials, args.seed, args.out, args.executor, args.workers, args.scheduler,
                           args.resume, on_row=bar.advance)
     seeds = trial_seeds(args.seed, args.trials)
@@ -384,19 +382,6 @@ def command_compare(args: argparse.Namespace) -> int:
         print(_summary_text(summary))
         print(f"results in {args.out}/: trials.jsonl, summary.json, histogram.png")
     return 0
-
-
-@contextmanager
-def evaluation_errors_as_options(args: argparse.Namespace):
-    """The evaluation's typed errors as one line naming the option they are about."""
-    from learner.evaluation import SchedulerError, TrialFolderError
-
-    try:
-        yield
-    except TrialFolderError as exc:
-        raise InputError(f"--out: {exc}") from None
-    except SchedulerError as exc:
-        raise InputError(f"{'--scheduler' if args.scheduler else '--executor dask'}: {exc}") from None
 
 
 def _summary_text(summary: dict) -> str:
@@ -487,7 +472,12 @@ def command_bench(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run_command(PROG, build_parser, argv, {"compare": " (finished trials are kept: run again with --resume)"})
+    from learner.evaluation import SchedulerError, TrialFolderError
+
+    options = {TrialFolderError: lambda args: "--out",
+               SchedulerError: lambda args: "--scheduler" if getattr(args, "scheduler", None) else "--executor dask"}
+    return run_command(PROG, build_parser, argv, {"compare": " (finished trials are kept: run again with --resume)"},
+                       options)
 
 
 if __name__ == "__main__":

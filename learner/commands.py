@@ -117,9 +117,15 @@ def _terminate(signum, frame) -> None:
 
 
 def run_command(prog: str, build_parser: Callable[[], argparse.ArgumentParser], argv: list[str] | None,
-                interrupted_hints: dict[str, str] | None = None) -> int:
+                interrupted_hints: dict[str, str] | None = None,
+                options: dict[type, Callable[[argparse.Namespace], str]] | None = None) -> int:
     """Parse `argv` and call `args.handler(args)`: an InputError prints one line and returns 2,
-    Ctrl-C or SIGTERM returns 130, wherever it arrives (start-up included)."""
+    Ctrl-C or SIGTERM returns 130, wherever it arrives (start-up included).
+
+    options: for a library's typed error, the option it is about (from the parsed arguments),
+    put before its message: library code never speaks command line itself.
+    """
+    args = None
     command = prog
     try:
         signal.signal(signal.SIGTERM, _terminate)
@@ -131,7 +137,8 @@ def run_command(prog: str, build_parser: Callable[[], argparse.ArgumentParser], 
             warnings.simplefilter("ignore", RuntimeWarning)
             return args.handler(args)
     except InputError as exc:
-        print(f"{command}: error: {short_text(str(exc), 400)}", file=sys.stderr)
+        option = next((name(args) for kind, name in (options or {}).items() if isinstance(exc, kind)), "")
+        print(f"{command}: error: {option + ': ' if option else ''}{short_text(str(exc), 400)}", file=sys.stderr)
         return 2
     except UndefinedNumber as exc:
         print(f"{command}: error: {short_text(str(exc), 400)}", file=sys.stderr)

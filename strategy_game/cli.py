@@ -157,53 +157,14 @@ def command_run(args: argparse.Namespace) -> int:
 
 
 def command_play(args: argparse.Namespace) -> int:
-    from strategy_game.demos import GameDemonstration, load_game_demos, save_game_demos
-    from strategy_game.features import placement_order
-    from strategy_game.opponents import checked_allocation, resolve_opponent
-    from strategy_game.rules import GameParams, draw_advantages, play
+    from strategy_game.demos import load_game_demos
+    from strategy_game.opponents import resolve_opponent
+    from strategy_game.play import play_session
 
     opponent = resolve_opponent(args.opponent)
-    params = GameParams()
     demos = load_game_demos(args.out)[1] if args.out.exists() else []
-    rng = np.random.default_rng(args.seed)
-    played = 0
-    print(f"You have {params.n_agents} agents and {params.passages} passages. Type counts separated by spaces; "
-          "an empty line or Ctrl-D ends the session.")
-    advantages = None
-    while True:
-        if advantages is None:
-            advantages = draw_advantages(rng, 1, params)[0]
-        shown = "  ".join(f"passage {k}: {a:.2f}" for k, a in enumerate(advantages))
-        print(f"\ngame {played + 1}: advantages {shown}")
-        ours = []
-        for role in ("offense", "defense"):
-            while True:
-                try:
-                    line = input(f"  {role} per passage: ").strip()
-                except EOFError:
-                    line = ""
-                if not line:
-                    print(f"{played} game(s) recorded in {args.out}")
-                    return 0
-                try:
-                    counts = np.array([int(x) for x in line.split()])
-                except ValueError:
-                    counts = np.array([-1])
-                if len(counts) != params.passages or (counts < 0).any():
-                    print(f"  expected {params.passages} whole numbers >= 0")
-                    continue
-                ours.append(counts)
-                break
-        if ours[0].sum() + ours[1].sum() != params.n_agents:
-            print(f"  that places {ours[0].sum() + ours[1].sum()} agents, not {params.n_agents}; this game again")
-            continue
-        theirs = checked_allocation(opponent, advantages, params.n_agents, rng)
-        score = play((ours[0][None], ours[1][None]), (theirs[0][None], theirs[1][None]), advantages[None], rng)[0]
-        print(f"  {args.opponent}: offense {theirs[0].tolist()}, defense {theirs[1].tolist()}; your score {score:+d}")
-        demos.append(GameDemonstration(advantages, ours[0], ours[1], placement_order(ours[0], ours[1], advantages)))
-        save_game_demos(args.out, args.opponent, demos)
-        played += 1
-        advantages = None
+    play_session(opponent, args.opponent, args.out, demos, np.random.default_rng(args.seed))
+    return 0
 
 
 def command_demos_expert(args: argparse.Namespace) -> int:
@@ -358,7 +319,9 @@ def command_bench(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run_command(PROG, build_parser, argv)
+    from strategy_game.opponents import OpponentError
+
+    return run_command(PROG, build_parser, argv, options={OpponentError: lambda args: "--opponent"})
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ as MODULE:NAME, a callable (importable from the current directory) returning an 
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import sys
 from pathlib import Path
@@ -14,7 +15,7 @@ from typing import Protocol
 
 import numpy as np
 
-from learner.inputs import InputError
+from learner.inputs import InputError, short_repr, short_text
 
 
 class Opponent(Protocol):
@@ -46,34 +47,88 @@ class Sneaky:
 BUILT_IN = {"blitz": Blitz, "sneaky": Sneaky}
 
 
+class OpponentError(InputError):
+    """A user's opponent broke the rules: it raised, or returned something that is no allocation."""
+
+
 def resolve_opponent(spec: str) -> Opponent:
-    """A built-in name or MODULE:NAME; errors name the option and what was expected."""
+    """A built-in name or MODULE:NAME (a callable returning an opponent). A user's opponent is
+    user input: it is wrapped so that every allocation it makes is checked (`checked_allocation`)."""
     if spec in BUILT_IN:
         return BUILT_IN[spec]()
     if ":" not in spec:
-        raise InputError(f"--opponent: expected blitz, sneaky or MODULE:NAME, got {spec!r}")
+        raise OpponentError(f"expected blitz, sneaky or MODULE:NAME, got {short_repr(spec)}")
     module_name, _, attribute = spec.partition(":")
     if str(Path.cwd()) not in sys.path:
         sys.path.insert(0, str(Path.cwd()))
     try:
-        module = importlib.import_module(module_name)
+        with contextlib.redirect_stdout(sys.stderr):  # stdout is for --json alone
+            module = importlib.import_module(module_name)
     except Exception as exc:  # noqa: BLE001 - any import failure is the user's module's
-        raise InputError(f"--opponent: cannot import module {module_name!r} ({type(exc).__name__}: {exc})") from None
+        raise OpponentError(f"{short_repr(spec)}: cannot import module {short_repr(module_name)} "
+                            f"({type(exc).__name__}: {short_text(str(exc), 120)})") from None
     factory = getattr(module, attribute, None)
     if not callable(factory):
-        raise InputError(f"--opponent: {module_name} has no callable {attribute!r}")
-    opponent = factory()
+        raise OpponentError(f"{short_repr(spec)}: {module_name} has no callable {short_repr(attribute)}")
+    try:
+        with contextlib.redirect_stdout(sys.stderr):
+            opponent = factory()
+    except Exception as exc:  # noqa: BLE001 - the user's factory failed
+        raise OpponentError(f"{spec}: {attribute}() raised {type(exc).__name__}: "
+                            f"{short_text(str(exc), 120)}") from None
     if not callable(getattr(opponent, "allocate", None)):
-        raise InputError(f"--opponent: {spec}() must return an object with allocate(advantages, n_agents, rng)")
-    return opponent
+        raise OpponentError(f"{spec}: {attribute}() must return an object with "
+                            "allocate(advantages, n_agents, rng)")
+    return UserOpponent(spec, opponent)
+
+
+class UserOpponent:
+    """A user's opponent behind a guard: it sees copies of the advantages, prints to stderr, and
+    what it returns is checked."""
+
+    def __init__(self, name: str, inner: Opponent) -> None:
+        self.name, self.inner = name, inner
+
+    def allocate(self, advantages: np.ndarray, n_agents: int, rng: np.random.Generator):
+        seen = np.array(advantages, dtype=float)  # a copy: it must not rewrite the game's advantages
+        seen.flags.writeable = False
+        try:
+            with contextlib.redirect_stdout(sys.stderr):
+                result = self.inner.allocate(seen, n_agents, rng)
+        except Exception as exc:  # noqa: BLE001 - the user's code failed
+            raise OpponentError(f"{self.name}: allocate raised {type(exc).__name__}: "
+                                f"{short_text(str(exc), 120)}") from None
+        return validated_allocation(result, len(advantages), n_agents, self.name)
+
+
+def validated_allocation(result, passages: int, n_agents: int, who: str) -> tuple[np.ndarray, np.ndarray]:
+    """(offense, defense) as int64 arrays, or an OpponentError saying what came back and what was expected."""
+    expected = (f"expected (offense, defense): two lists of {passages} whole numbers >= 0 placing {n_agents} "
+                "agents in all")
+    if not isinstance(result, (tuple, list)) or len(result) != 2:
+        raise OpponentError(f"{who}: allocate returned {short_repr(result)}; {expected}")
+    counts = []
+    for part in result:
+        try:
+            array = np.asarray(part)
+        except Exception:  # noqa: BLE001 - whatever it returned cannot be an array
+            raise OpponentError(f"{who}: allocate returned {short_repr(result)}; {expected}") from None
+        if array.shape != (passages,) or array.dtype.kind not in "iuf" or not np.isfinite(array).all() \
+                or (array != np.round(array)).any() or (array < 0).any() or (array > n_agents).any():
+            raise OpponentError(f"{who}: allocate returned {short_repr(_listed(result))}; {expected}")
+        counts.append(array.astype(np.int64))
+    if int(counts[0].sum() + counts[1].sum()) != n_agents:
+        raise OpponentError(f"{who}: allocate placed {int(counts[0].sum() + counts[1].sum())} agents, "
+                            f"{short_repr(_listed(result))}; {expected}")
+    return counts[0], counts[1]
+
+
+def _listed(result):
+    return [np.asarray(part).tolist() if hasattr(part, "__len__") else part for part in result]
 
 
 def checked_allocation(opponent: Opponent, advantages: np.ndarray, n_agents: int,
                        rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """The opponent's allocation, refused cleanly when it breaks the rules."""
-    offense, defense = (np.asarray(x) for x in opponent.allocate(advantages, n_agents, rng))
-    if offense.shape != advantages.shape or defense.shape != advantages.shape:
-        raise InputError(f"--opponent: allocate must return two arrays of {len(advantages)} counts")
-    if (offense < 0).any() or (defense < 0).any() or offense.sum() + defense.sum() != n_agents:
-        raise InputError(f"--opponent: allocate must place exactly {n_agents} agents, none negative")
-    return offense.astype(np.int64), defense.astype(np.int64)
+    """The opponent's allocation as int64 arrays, refused cleanly when it breaks the rules."""
+    return validated_allocation(opponent.allocate(advantages, n_agents, rng), len(advantages), n_agents,
+                                getattr(opponent, "name", type(opponent).__name__))

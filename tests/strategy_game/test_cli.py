@@ -50,7 +50,8 @@ def test_expert_demonstrations_train_a_counter_strategy_that_beats_best_tuned(tm
 
 def test_a_person_plays_through_stdin(tmp_path):
     out = tmp_path / "mine.yaml"
-    lines = "4 0 0\n2 1 1\n4 4\n9 9 9\n8 0 0\n8 0 0\n0 0 0\n\n"  # a game; a bad line, too many, a game; stop
+    # a game; a short line, a count that overflows int64, one above the team; a game; stop
+    lines = "4 0 0\n2 1 1\n4 4\n99999999999999999999999 0 0\n9 9 9\n8 0 0\n0 0 0\n\n"
     proc = subprocess.run([sys.executable, "-m", "strategy_game", "play", "--opponent", "sneaky", "--out", str(out)],
                           input=lines, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr

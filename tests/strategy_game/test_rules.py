@@ -80,11 +80,11 @@ def test_a_users_opponent_is_imported_and_checked(tmp_path, monkeypatch):
     opponent = resolve_opponent("my_side:Half")
     offense, defense = checked_allocation(opponent, np.array([0.1, 0.2, 0.3]), 8, np.random.default_rng(0))
     assert offense.tolist() == [4, 0, 0] and defense.tolist() == [0, 0, 4]
-    with pytest.raises(InputError, match="exactly 8"):
+    with pytest.raises(InputError, match="my_side:Greedy: allocate returned .*placing 8 agents"):
         checked_allocation(resolve_opponent("my_side:Greedy"), np.array([0.1, 0.2, 0.3]), 8,
                            np.random.default_rng(0))
     for bad in ("no_such_module:thing", "my_side:missing", "nonsense"):
-        with pytest.raises(InputError, match="--opponent"):
+        with pytest.raises(InputError, match="MODULE:NAME|cannot import|no callable"):
             resolve_opponent(bad)
 
 
