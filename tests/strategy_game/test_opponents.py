@@ -9,26 +9,26 @@ import pytest
 
 from strategy_game.cli import main
 
+
+def opponent_module(body: str) -> str:
+    """A module whose make() returns an opponent whose allocate runs `body`."""
+    return f"class O:\n    def allocate(self, a, n, rng):\n        {body}\ndef make():\n    return O()\n"
+
+
 HOSTILE = {
     "factory_raises": "def make():\n    raise RuntimeError('no')\n",
-    "allocate_raises": "class O:\n    def allocate(self, a, n, rng):\n        raise KeyError('x')\ndef make():\n    return O()\n",
-    "returns_none": "class O:\n    def allocate(self, a, n, rng):\n        return None\ndef make():\n    return O()\n",
-    "three_arrays": "class O:\n    def allocate(self, a, n, rng):\n        return [8, 0, 0], [0, 0, 0], [0, 0, 0]\n"
-                    "def make():\n    return O()\n",
-    "strings": "class O:\n    def allocate(self, a, n, rng):\n        return ['8', '0', '0'], ['0', '0', '0']\n"
-               "def make():\n    return O()\n",
-    "nan": "class O:\n    def allocate(self, a, n, rng):\n        return [float('nan'), 0, 8], [0, 0, 0]\n"
-           "def make():\n    return O()\n",
-    "negative": "class O:\n    def allocate(self, a, n, rng):\n        return [10, -2, 0], [0, 0, 0]\ndef make():\n    return O()\n",
-    "too_many": "class O:\n    def allocate(self, a, n, rng):\n        return [8, 8, 0], [0, 0, 0]\ndef make():\n    return O()\n",
-    "fractional": "class O:\n    def allocate(self, a, n, rng):\n        return [7.5, 0.5, 0], [0, 0, 0]\n"
-                  "def make():\n    return O()\n",
-    "overflow": "class O:\n    def allocate(self, a, n, rng):\n        return [2**64 + 8, 0, 0], [0, 0, 0]\n"
-                "def make():\n    return O()\n",
-    "wrong_length": "class O:\n    def allocate(self, a, n, rng):\n        return [8, 0], [0, 0]\ndef make():\n    return O()\n",
     "no_allocate": "def make():\n    return object()\n",
-    "rewrites_advantages": "class O:\n    def allocate(self, a, n, rng):\n        a[:] = 1.0\n"
-                           "        return [8, 0, 0], [0, 0, 0]\ndef make():\n    return O()\n",
+    "allocate_raises": opponent_module("raise KeyError('x')"),
+    "returns_none": opponent_module("return None"),
+    "three_arrays": opponent_module("return [8, 0, 0], [0, 0, 0], [0, 0, 0]"),
+    "strings": opponent_module("return ['8', '0', '0'], ['0', '0', '0']"),
+    "nan": opponent_module("return [float('nan'), 0, 8], [0, 0, 0]"),
+    "negative": opponent_module("return [10, -2, 0], [0, 0, 0]"),
+    "too_many": opponent_module("return [8, 8, 0], [0, 0, 0]"),
+    "fractional": opponent_module("return [7.5, 0.5, 0], [0, 0, 0]"),
+    "overflow": opponent_module("return [2**64 + 8, 0, 0], [0, 0, 0]"),
+    "wrong_length": opponent_module("return [8, 0], [0, 0]"),
+    "rewrites_advantages": opponent_module("a[:] = 1.0; return [8, 0, 0], [0, 0, 0]"),
 }
 
 
