@@ -83,14 +83,9 @@ def market_vs_optimal(n_agents: int = 100, n_tasks: int = 1000, repeats: int = 5
 
 
 def training_time() -> float:
-    from firesim.cli import TRAINING
-    from firesim.demos import ScenePricer, bundled_path, load_demos
-    from learner.mmp import MaxMarginPlanner
+    from firesim.learning import train_policy
 
-    examples = [ScenePricer().example(d) for d in load_demos(bundled_path()).demonstrations]
-    start = time.perf_counter()
-    MaxMarginPlanner(iterations=500, **TRAINING).fit(examples)
-    return time.perf_counter() - start
+    return train_policy(iterations=500).seconds
 
 
 def run_bench(log: Callable[[str], None] | None = None) -> dict:

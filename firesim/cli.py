@@ -42,6 +42,7 @@ png_out = output_file((".png",))
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from firesim.learning import TRAINING
     from firesim.policy import POLICY_HELP
 
     parser = OneLineParser(prog=PROG, description="Disaster response with a market steered by imitation learning.")
@@ -159,9 +160,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-# Training settings for the fire domain: profits are in seconds, features about 0..1, so the
-# bias must reach tens of seconds to change a choice; a constant step of 10 s gets there.
-TRAINING = {"regularization": 0.001, "step_size": 10.0, "schedule": "constant", "loss_scale": 10.0}
 
 
 def add_world_options(parser: argparse.ArgumentParser) -> None:
@@ -295,30 +293,20 @@ def command_demos_show(args: argparse.Namespace) -> int:
 
 
 def command_train(args: argparse.Namespace) -> int:
-    import time
+    from dataclasses import replace
 
-    from firesim.demos import ScenePricer, bundled_path, load_demos
-    from firesim.features import FEATURE_NAMES
+    from firesim.demos import bundled_path
+    from firesim.learning import train_policy
     from learner.mmp import MaxMarginPlanner
-    from learner.policy import LinearPolicy
     from learner.progress import Progress
 
     paths = args.demos or [str(bundled_path())]
     refuse_overwriting_inputs({"--out": args.out, "--record": args.record}, {"--demos": [Path(p) for p in paths]})
-    demos = [d for path in paths for d in load_demos(path).demonstrations]
-    pricer = ScenePricer()
-    examples = [pricer.example(d, inference=args.inference) for d in demos]
-    settings = {"iterations": args.iterations, "regularization": args.regularization, "step_size": args.step_size,
-                "schedule": args.schedule, "loss_scale": args.loss_scale, "averaging": not args.no_averaging}
-    planner = MaxMarginPlanner(**settings)
-    start = time.perf_counter()
     with Progress(args.iterations, "MMP", enabled=None if not args.quiet else False) as bar:
-        planner.fit(examples, on_iteration=lambda t: bar.advance())
-    seconds = time.perf_counter() - start
-    training = dict(settings, inference=args.inference, demonstrations=[str(p) for p in paths],
-                    examples=len(examples), train_agreement=round(planner.train_agreement_, 4))
-    policy = LinearPolicy("firesim", FEATURE_NAMES, planner.weights_, training)
-    policy.save(args.out)
+        trained = train_policy(paths, args.iterations, regularization=args.regularization, step_size=args.step_size,
+                               schedule=args.schedule, loss_scale=args.loss_scale, averaging=not args.no_averaging,
+                               inference=args.inference, on_iteration=lambda t: bar.advance())
+    planner, policy = trained.planner, trained.policy
     if args.record:
         from firesim import recording
 
@@ -327,19 +315,19 @@ def command_train(args: argparse.Namespace) -> int:
             recording.record_training(stream, planner.objective_curve_, planner.agreement_curve_)
         finally:
             recording.close(stream)
-    from dataclasses import replace
-
-    by_agent = MaxMarginPlanner.agreement([replace(e, decision="agent") for e in examples], planner.weights_)
+    policy.save(args.out)  # last, so a failing recording leaves no policy behind
+    by_agent = MaxMarginPlanner.agreement([replace(e, decision="agent") for e in trained.examples], planner.weights_)
     result = {"iterations": args.iterations, "final_objective": planner.final_objective_,
               "train_agreement": planner.train_agreement_, "train_agreement_by_agent": by_agent,
-              "weights": policy.weights_by_name(),
-              "examples": len(examples), "decisions": sum(e.decisions for e in examples), "seconds": seconds,
+              "weights": policy.weights_by_name(), "examples": len(trained.examples),
+              "decisions": sum(e.decisions for e in trained.examples), "seconds": trained.seconds,
               "out": str(args.out)}
     if args.json:
         print(strict_json(result))
     else:
-        print(f"trained on {len(examples)} demonstrations in {seconds:.2f} s: objective {planner.final_objective_:.3f},"
-              f" reproduces {planner.train_agreement_:.0%} of the demonstrated decisions")
+        print(f"trained on {len(trained.examples)} demonstrations in {trained.seconds:.2f} s: objective "
+              f"{planner.final_objective_:.3f}, reproduces {planner.train_agreement_:.0%} of the demonstrated "
+              "decisions")
         for name, weight in result["weights"].items():
             print(f"  {name:>15} {weight:9.3f}")
         print(f"policy written to {args.out}")
@@ -397,12 +385,9 @@ def command_demo(args: argparse.Namespace) -> int:
     import shutil
     import time
 
-    from firesim.demos import ScenePricer, bundled_path, load_demos
     from firesim.evaluation import FireTrialSpec, compare, record_trial
-    from firesim.features import FEATURE_NAMES
+    from firesim.learning import train_policy
     from learner.evaluation import read_rows, trial_seeds
-    from learner.mmp import MaxMarginPlanner
-    from learner.policy import LinearPolicy
     from learner.progress import Progress
 
     start = time.perf_counter()
@@ -410,10 +395,10 @@ def command_demo(args: argparse.Namespace) -> int:
     if folder.exists():
         shutil.rmtree(folder)  # the demo's own output from an earlier run
     folder.mkdir(parents=True)
-    examples = [ScenePricer().example(d) for d in load_demos(bundled_path()).demonstrations]
-    planner = MaxMarginPlanner(iterations=500, **{k: TRAINING[k] for k in TRAINING}).fit(examples)
+    trained = train_policy(iterations=500)
+    planner = trained.planner
     policy_path = folder / "learned.yaml"
-    LinearPolicy("firesim", FEATURE_NAMES, planner.weights_, dict(TRAINING, iterations=500)).save(policy_path)
+    trained.policy.save(policy_path)
     print(f"1. trained on the six bundled demonstrations: reproduces {planner.train_agreement_:.0%} of them "
           f"-> {policy_path}")
     spec = FireTrialSpec(str(policy_path.resolve()), "default", args.ticks)

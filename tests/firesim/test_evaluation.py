@@ -1,4 +1,5 @@
 import json
+import os
 
 import pytest
 
@@ -70,3 +71,77 @@ def test_outputs_summary_histogram_and_recording(tmp_path):
     assert path.exists() and set(values) == {"expert", "default"}
     row = next(r for r in read_rows(folder / "trials.jsonl") if r["trial"] == 0)
     assert values["expert"] == row["policy"] and values["default"] == row["baseline"]
+
+
+# ------------------------------------------------------------------ a folder two commands could share
+
+
+def test_a_folder_in_use_is_refused_and_nothing_is_done_twice(tmp_path):
+    from learner.evaluation import TrialFolderError, TrialLog
+
+    seeds = trial_seeds(5, 3)
+    holder = TrialLog(tmp_path / "cmp", {"a": 1}, resume=False, seeds=seeds)
+    try:
+        with pytest.raises(TrialFolderError, match="in use"):
+            compare(SPEC, 3, 5, tmp_path / "cmp", workers=1, resume=True)
+    finally:
+        holder.close()
+    assert (tmp_path / "cmp" / "trials.jsonl").read_text() == ""
+
+
+@pytest.mark.parametrize("bad_row, message", [
+    ({"trial": 1, "seed": None, "policy": 0.5, "baseline": 0.5}, "seed"),
+    ({"trial": 7, "seed": 1, "policy": 0.5, "baseline": 0.5}, "outside"),
+    ({"trial": 0, "seed": 0, "policy": "0.5", "baseline": 0.5}, "finite number"),
+])
+def test_rows_that_are_not_the_batchs_own_are_refused_on_resume(tmp_path, bad_row, message):
+    folder = tmp_path / "cmp"
+    compare(SPEC, 3, 5, folder, workers=1)
+    seeds = trial_seeds(5, 3)
+    row = dict(bad_row, seed=seeds[bad_row["trial"] % 3] if bad_row["seed"] is not None and
+               bad_row["trial"] < 3 else bad_row["seed"])
+    with open(folder / "trials.jsonl", "a") as handle:
+        handle.write(json.dumps(row) + "\n")
+    with pytest.raises(InputError, match=message):
+        compare(SPEC, 3, 5, folder, workers=1, resume=True)
+
+
+def test_a_torn_last_line_is_dropped_and_a_corrupt_settings_file_refused(tmp_path):
+    folder = tmp_path / "cmp"
+    compare(SPEC, 2, 5, folder, workers=1)
+    with open(folder / "trials.jsonl", "a") as handle:
+        handle.write('{"trial": 1, "se')  # an interrupted write
+    assert len(read_rows(folder / "trials.jsonl", trial_seeds(5, 2))) == 2
+    (folder / "settings.json").write_text("{not json")
+    with pytest.raises(InputError, match="settings.json: is not valid JSON"):
+        compare(SPEC, 2, 5, folder, workers=1, resume=True)
+
+
+def test_a_policy_edited_between_runs_is_not_mixed_into_the_batch(tmp_path):
+    from firesim.demos import bundled_path
+    from firesim.learning import train_policy
+
+    policy = tmp_path / "p.yaml"
+    train_policy([bundled_path()], iterations=20).policy.save(policy)
+    spec = FireTrialSpec(str(policy), "default", ticks=40)
+    compare(spec, 2, 5, tmp_path / "cmp", workers=1)
+    train_policy([bundled_path()], iterations=30).policy.save(policy)
+    with pytest.raises(InputError, match="digests"):
+        compare(spec, 4, 5, tmp_path / "cmp", workers=1, resume=True)
+
+
+def test_an_unreachable_scheduler_leaves_nothing_behind(tmp_path):
+    from learner.evaluation import SchedulerError
+
+    with pytest.raises(SchedulerError):
+        compare(SPEC, 2, 5, tmp_path / "cmp", executor="dask", scheduler="notanaddress")
+    assert not (tmp_path / "cmp").exists()
+
+
+def test_files_follow_the_umask(tmp_path):
+    old = os.umask(0o022)
+    try:
+        compare(SPEC, 1, 5, tmp_path / "cmp", workers=1)
+    finally:
+        os.umask(old)
+    assert all((p.stat().st_mode & 0o777) == 0o644 for p in (tmp_path / "cmp").iterdir())

@@ -1,0 +1,283 @@
+"""Hostile input, by class: every bad file or option gets one short error line, exit status 2,
+nothing written, no traceback. Hypothesis generates members of each class."""
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from firesim.cli import main as firesim_main
+from firesim.demos import load_demos
+from firesim.world_files import load_world
+from learner.inputs import MAX_DEPTH, InputError, read_json, read_yaml
+from learner.policy import LinearPolicy
+from strategy_game.cli import main as game_main
+from strategy_game.demos import load_game_demos
+
+BAD = Path(__file__).resolve().parent / "data" / "bad"
+HOSTILE = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                            HealthCheck.function_scoped_fixture])
+
+
+def command_for(case: Path, out: Path) -> tuple[object, list[str]]:
+    kind = case.name.split("_")[0]
+    return {
+        "world": (firesim_main, ["run", "--world", str(case), "--ticks", "5", "--json", "--quiet"]),
+        "firedemos": (firesim_main, ["train", "--demos", str(case), "--out", str(out), "--quiet"]),
+        "firepolicy": (firesim_main, ["run", "--policy", str(case), "--ticks", "5", "--json", "--quiet"]),
+        "gamedemos": (game_main, ["train", "--demos", str(case), "--out", str(out)]),
+    }[kind]
+
+
+@pytest.mark.parametrize("case", sorted(p for p in BAD.iterdir() if p.suffix in (".yaml", ".geojson")),
+                         ids=lambda p: p.name)
+def test_every_bad_file_is_one_line_naming_it_and_nothing_is_written(case, tmp_path, capsys):
+    out = tmp_path / "out.yaml"
+    main, argv = command_for(case, out)
+    start = time.perf_counter()
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and case.name in lines[0] and len(lines[0]) < 500, captured.err
+    assert captured.out == "" and not out.exists()
+    assert time.perf_counter() - start < 5
+
+
+# ------------------------------------------------------------------ generated hostile files
+
+LOADERS = {"world": load_world, "firedemos": load_demos, "gamedemos": load_game_demos,
+           "firepolicy": lambda p: LinearPolicy.load(p, "firesim")}
+scalars = st.one_of(st.none(), st.booleans(), st.integers(-10**6, 10**6), st.floats(allow_nan=True),
+                    st.text(max_size=12), st.integers(10**30, 10**40))
+documents = st.recursive(scalars, lambda children: st.one_of(
+    st.lists(children, max_size=5), st.dictionaries(st.sampled_from(
+        ["version", "size", "buildings", "domain", "examples", "features", "weights", "id", "polygon", "center",
+         "scene", "world", "agents", "allocation", "advantages", "offense", "defense", "holes", "parts", "x"]),
+        children, max_size=6)), max_leaves=30)
+
+
+@HOSTILE
+@given(kind=st.sampled_from(sorted(LOADERS)), document=documents, header=st.booleans())
+def test_any_structure_in_any_file_is_accepted_or_an_input_error(tmp_path, kind, document, header):
+    if header and isinstance(document, dict):
+        document = {"version": 1, "domain": {"firedemos": "firesim", "firepolicy": "firesim",
+                                             "gamedemos": "strategy_game"}.get(kind), **document}
+    path = tmp_path / f"{kind}.yaml"
+    path.write_text(yaml.safe_dump(document))
+    try:
+        LOADERS[kind](path)
+    except InputError as exc:
+        assert str(path) in str(exc) and len(str(exc)) < 1000
+
+
+@HOSTILE
+@given(levels=st.integers(3, 12), width=st.integers(2, 9))
+def test_alias_bombs_are_refused_before_they_expand(tmp_path, levels, width):
+    lines = ["a0: &a0 [x, y]"] + [f"a{k}: &a{k} [{', '.join(f'*a{k - 1}' for _ in range(width))}]"
+                                  for k in range(1, levels)]
+    path = tmp_path / "bomb.yaml"
+    path.write_text("\n".join(lines) + "\n")
+    start = time.perf_counter()
+    with pytest.raises(InputError, match="aliases"):
+        read_yaml(path)
+    assert time.perf_counter() - start < 1.0
+
+
+@pytest.mark.parametrize("depth", [MAX_DEPTH + 1, 5_000, 200_000])
+def test_deep_nesting_is_an_input_error_in_yaml_and_json(tmp_path, depth):
+    for name, reader in (("deep.yaml", read_yaml), ("deep.json", read_json)):
+        path = tmp_path / name
+        path.write_text("[" * depth + "]" * depth)
+        if name.endswith(".json") and depth <= MAX_DEPTH + 1:
+            reader(path)  # JSON this shallow is fine; the loaders' types refuse what they do not expect
+            continue
+        with pytest.raises(InputError):
+            reader(path)
+
+
+@pytest.mark.parametrize("text", ["version: 1\nversion: 2\n", "size: [" + "9" * 5000 + ", 1]\n",
+                                  "a: !!python/object:os.system ls\n", "{[1, 2]: 3}\n"])
+def test_duplicate_keys_huge_literals_and_tags_are_input_errors(tmp_path, text):
+    path = tmp_path / "f.yaml"
+    path.write_text(text)
+    with pytest.raises(InputError):
+        read_yaml(path)
+
+
+def test_devices_and_fifos_are_refused_without_reading(tmp_path):
+    fifo = tmp_path / "pipe.yaml"
+    os.mkfifo(fifo)
+    for path in (Path("/dev/zero"), fifo):
+        with pytest.raises(InputError, match="not a regular file"):
+            read_yaml(path)
+
+
+coordinates = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-400, 400), st.text(max_size=3),
+                        st.none(), st.lists(st.floats(-1, 1), max_size=3))
+rings = st.lists(st.lists(coordinates, min_size=0, max_size=4), max_size=6)
+geometries = st.one_of(
+    st.fixed_dictionaries({"type": st.just("Polygon"), "coordinates": st.lists(rings, max_size=3)}),
+    st.fixed_dictionaries({"type": st.just("MultiPolygon"), "coordinates": st.lists(st.lists(rings, max_size=2),
+                                                                                       max_size=3)}),
+    st.fixed_dictionaries({"type": st.sampled_from(["Point", "LineString", "Nonsense"]), "coordinates": rings}),
+    scalars)
+properties = st.one_of(st.none(), st.just({"building": "yes"}), st.lists(scalars, max_size=2), st.text(max_size=5),
+                       st.dictionaries(st.sampled_from(["building", "osm_id"]), scalars, max_size=2))
+
+
+@HOSTILE
+@given(features=st.lists(st.fixed_dictionaries({"type": st.just("Feature"), "properties": properties,
+                                                "geometry": geometries}), max_size=5))
+def test_any_geojson_is_a_world_or_an_input_error(tmp_path, features):
+    path = tmp_path / "town.geojson"
+    path.write_text(json.dumps({"type": "FeatureCollection", "features": features}))
+    try:
+        world = load_world(path)
+    except InputError as exc:
+        assert str(path) in str(exc)
+        return
+    assert world.n_buildings >= 1 and all(math.isfinite(b.area) and b.area > 0 for b in world.buildings)
+
+
+# ------------------------------------------------------------------ options
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", "--buildings", "10000000"], ["run", "--agents", "1000000000"], ["run", "--ticks", "0"],
+    ["run", "--ticks", "1e308"], ["run", "--seed", "-1"], ["run", "--seed", "9" * 5000],
+    ["compare", "--policy", "default", "--trials", "100000000", "--out", "x"],
+    ["train", "--iterations", str(10**12), "--out", "p.yaml"],
+    ["train", "--regularization", "1e308", "--out", "p.yaml"],
+    ["train", "--step-size", "1e308", "--out", "p.yaml"], ["train", "--step-size", "nan", "--out", "p.yaml"],
+    ["train", "--out", "p.txt"], ["run", "--record", "out.png"],
+])
+def test_options_out_of_range_are_refused_with_what_is_allowed(argv, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as stop:
+        firesim_main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert stop.value.code == 2 and len(err) == 1 and "expected" in err[0] and len(err[0]) < 400
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_outputs_under_a_file_or_equal_to_an_input_are_refused_and_the_input_kept(tmp_path, capsys):
+    demos = tmp_path / "demos.yaml"
+    assert firesim_main(["demos", "expert", "--count", "1", "--ticks", "80", "--out", str(demos), "--quiet"]) == 0
+    before = demos.read_bytes()
+    assert firesim_main(["train", "--demos", str(demos), "--out", str(demos), "--quiet"]) == 2
+    assert demos.read_bytes() == before and "is also given as --demos" in capsys.readouterr().err
+    for argv in (["run", "--record", str(demos / "x.rrd")], ["compare", "--policy", "default", "--out", str(demos)],
+                 ["train", "--out", str(tmp_path / "demos.yaml" / "p.yaml")]):
+        with pytest.raises(SystemExit) as stop:
+            firesim_main(argv)
+        assert stop.value.code == 2
+    world = tmp_path / "w.yaml"
+    world.write_text("version: 1\nsize: [60, 60]\nbuildings: [{id: a, center: [30, 30], size: [8, 8]}]\n")
+    kept = world.read_bytes()
+    assert firesim_main(["demos", "expert", "--world", str(world), "--count", "1", "--out", str(world)]) == 2
+    assert world.read_bytes() == kept
+
+
+def test_a_world_with_no_room_for_the_responders_is_refused(tmp_path, capsys):
+    full = tmp_path / "full.yaml"
+    full.write_text("version: 1\nsize: [20, 20]\nbuildings: [{id: a, center: [10, 10], size: [20, 20]}]\n")
+    assert firesim_main(["run", "--world", str(full), "--ticks", "5"]) == 2
+    assert "room for 0 responders" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("world", [
+    {"version": 1, "size": [1e6, 1e6], "buildings": [{"id": "a", "center": [10, 10], "size": [5, 5]}]},
+    {"version": 1, "size": [1.0e308, 1.0e308], "buildings": [{"id": "a", "center": [1e300, 1e300], "size": [5, 5]}]},
+])
+def test_worlds_too_large_for_memory_are_refused_with_the_figure(tmp_path, world, capsys):
+    path = tmp_path / "big.yaml"
+    path.write_text(yaml.safe_dump(world))
+    start = time.perf_counter()
+    assert firesim_main(["run", "--world", str(path), "--ticks", "5"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "GiB" in err[0] and "fits" in err[0]
+    assert time.perf_counter() - start < 2
+
+
+def test_a_map_of_one_fifty_kilometre_building_is_refused_before_allocating(tmp_path, capsys):
+    ring = [[25.0, 60.0], [25.9, 60.0], [25.9, 60.45], [25.0, 60.45], [25.0, 60.0]]
+    path = tmp_path / "huge.geojson"
+    feature = {"type": "Feature", "properties": {"building": "yes"},
+               "geometry": {"type": "Polygon", "coordinates": [ring]}}
+    path.write_text(json.dumps({"type": "FeatureCollection", "features": [feature]}))
+    assert firesim_main(["run", "--world", str(path), "--ticks", "5"]) == 2
+    assert "GiB" in capsys.readouterr().err
+
+
+def test_a_map_across_the_antimeridian_is_unwrapped(tmp_path):
+    def square(lon):
+        d = 0.0002
+        return [[lon, 0.0], [lon + d, 0.0], [lon + d, d], [lon, d], [lon, 0.0]]
+    path = tmp_path / "date_line.geojson"
+    path.write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {"building": "yes"}, "geometry": {"type": "Polygon", "coordinates": [r]}}
+        for r in (square(179.9996), square(-179.9999))]}))
+    world = load_world(path)
+    assert world.size[0] < 200  # two houses ~50 m apart, not 40,000 km
+
+
+# ------------------------------------------------------------------ signals
+
+
+def test_sigterm_during_a_recorded_run_leaves_a_recording_that_verifies(tmp_path):
+    rrd = tmp_path / "run.rrd"
+    proc = subprocess.Popen([sys.executable, "-m", "firesim", "run", "--ticks", "100000", "--record", str(rrd)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while time.time() < deadline and (not rrd.exists() or rrd.stat().st_size < 50_000):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "Traceback" not in err
+    from rerun.chunk import RrdReader
+
+    assert sum(1 for _ in RrdReader(str(rrd)).stream()) > 0  # readable to its end
+
+
+def children_of(pid: int) -> set[int]:
+    found = set()
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                found.add(int(entry.name))
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc").exists(), reason="reads processes from /proc")
+def test_no_pool_worker_outlives_a_killed_comparison(tmp_path):
+    out = tmp_path / "cmp"
+    proc = subprocess.Popen([sys.executable, "-m", "firesim", "compare", "--policy", "default", "--trials", "400",
+                             "--workers", "2", "--out", str(out), "--quiet"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    rows = out / "trials.jsonl"
+    while time.time() < deadline and not (rows.exists() and rows.read_text()):
+        time.sleep(0.1)
+    workers = children_of(proc.pid)
+    assert workers
+    proc.kill()
+    proc.wait()
+    deadline = time.time() + 20
+    while time.time() < deadline and any(Path(f"/proc/{w}").exists() for w in workers):
+        time.sleep(0.2)
+    alive = [w for w in workers if Path(f"/proc/{w}").exists()
+             and "zombie" not in Path(f"/proc/{w}/status").read_text().lower()]
+    assert not alive
