@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from learner.commands import (
+from plumbing.commands import (
     OneLineParser,
     float_option,
     int_option,
@@ -15,7 +15,7 @@ from learner.commands import (
     refuse_overwriting_inputs,
     run_command,
 )
-from learner.inputs import InputError, strict_json
+from plumbing.inputs import InputError, strict_json
 
 PROG = "firesim"
 
@@ -43,7 +43,7 @@ png_out = output_file((".png",))
 
 def build_parser() -> argparse.ArgumentParser:
     from firesim.learning import TRAINING
-    from firesim.policy import POLICY_HELP
+    from firesim.named_policies import POLICY_HELP
 
     parser = OneLineParser(prog=PROG, description="Disaster response with a market steered by imitation learning.")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
@@ -189,54 +189,53 @@ def world_spec(args: argparse.Namespace):
 
 
 def command_run(args: argparse.Namespace) -> int:
+    from contextlib import nullcontext
     from dataclasses import replace
 
-    from firesim.policy import resolve_policy
-    from firesim.simulation import SimConfig, make_simulation
-    from learner.progress import Progress
+    from firesim.named_policies import resolve_policy
+    from firesim.simulation import SimConfig, make_simulation, run_episode
+    from plumbing.progress import Progress
 
     policy = resolve_policy(args.policy)
     config = replace(SimConfig(), n_agents=args.agents, ticks=args.ticks)
     sim = make_simulation(args.seed, config, world=world_spec(args), n_buildings=args.buildings, policy=policy)
-    recorder = stream = None
-    if args.record or args.spawn:
-        from firesim import recording
-
-        stream = recording.open_recording(args.record, recording.run_blueprint(policy.name), spawn=args.spawn)
-        recorder = recording.EpisodeRecorder(stream, policy.name, sim)
     interrupted = False
-    try:
-        with Progress(args.ticks, "firesim run", enabled=None if not args.quiet else False) as bar:
-            for _ in range(args.ticks):
-                sim.step()
-                if recorder is not None:
-                    recorder.log_tick(sim)
-                bar.advance()
-    except KeyboardInterrupt:
-        interrupted = True
-    finally:
-        if stream is not None:
-            from firesim import recording
+    if args.record or args.spawn:
+        from firesim.recording import recorded_episode
 
-            recording.close(stream, recorder)
-    result = {"value_remaining": sim.value_remaining, "policy": policy.name, "seed": args.seed,
-              "ticks": sim.tick, "agents": args.agents, "buildings": sim.world.n_buildings,
-              "world": args.world}
-    if sim.world.skipped:
-        result["skipped"] = sim.world.skipped
-    if args.json:
-        print(strict_json(result))
+        recording = recorded_episode(args.record, args.spawn, sim, policy.name)
     else:
-        if sim.world.skipped:
-            print("map import skipped " + ", ".join(f"{n} {k.replace('_', ' ')}" for k, n in sim.world.skipped.items()))
-        print(f"value remaining {sim.value_remaining:.1%} after {sim.tick} ticks "
-              f"({args.agents} agents, {sim.world.n_buildings} buildings, seed {args.seed}, policy {policy.name})")
-        if args.record:
-            print(f"recording written to {args.record}")
+        recording = nullcontext()
+    with Progress(args.ticks, "firesim run", enabled=None if not args.quiet else False) as bar, recording as recorder:
+        def after_tick(sim) -> None:
+            if recorder is not None:
+                recorder.log_tick(sim)
+            bar.advance()
+        try:
+            run_episode(sim, args.ticks, after_tick)
+        except KeyboardInterrupt:
+            interrupted = True
+    _print_run(args, sim, policy.name)
     if interrupted:
         print(f"{PROG} run: interrupted after {sim.tick} ticks", file=sys.stderr)
         return 130
     return 0
+
+
+def _print_run(args: argparse.Namespace, sim, policy_name: str) -> None:
+    result = {"value_remaining": sim.value_remaining, "policy": policy_name, "seed": args.seed, "ticks": sim.tick,
+              "agents": args.agents, "buildings": sim.world.n_buildings, "world": args.world}
+    if sim.world.skipped:
+        result["skipped"] = sim.world.skipped
+    if args.json:
+        print(strict_json(result))
+        return
+    if sim.world.skipped:
+        print("map import skipped " + ", ".join(f"{n} {k.replace('_', ' ')}" for k, n in sim.world.skipped.items()))
+    print(f"value remaining {sim.value_remaining:.1%} after {sim.tick} ticks ({args.agents} agents, "
+          f"{sim.world.n_buildings} buildings, seed {args.seed}, policy {policy_name})")
+    if args.record:
+        print(f"recording written to {args.record}")
 
 
 def command_demos_expert(args: argparse.Namespace) -> int:
@@ -245,7 +244,7 @@ def command_demos_expert(args: argparse.Namespace) -> int:
     from firesim.demos import save_demos
     from firesim.expert_demos import expert_demonstrations
     from firesim.simulation import SimConfig
-    from learner.progress import Progress
+    from plumbing.progress import Progress
 
     refuse_overwriting_inputs({"--out": args.out}, {"--world": _world_files(args)})
     config = replace(SimConfig(), n_agents=args.agents, ticks=args.ticks)
@@ -298,7 +297,7 @@ def command_train(args: argparse.Namespace) -> int:
     from firesim.demos import bundled_path
     from firesim.learning import train_policy
     from learner.mmp import MaxMarginPlanner
-    from learner.progress import Progress
+    from plumbing.progress import Progress
 
     paths = args.demos or [str(bundled_path())]
     refuse_overwriting_inputs({"--out": args.out, "--record": args.record}, {"--demos": [Path(p) for p in paths]})
@@ -336,7 +335,7 @@ def command_train(args: argparse.Namespace) -> int:
 
 def _checked_policy(spec: str, option: str) -> str:
     """Validate a policy option now (a file is loaded once here); workers load it again by name."""
-    from firesim.policy import resolve_policy
+    from firesim.named_policies import resolve_policy
 
     try:
         resolve_policy(spec)
@@ -348,7 +347,7 @@ def _checked_policy(spec: str, option: str) -> str:
 def command_compare(args: argparse.Namespace) -> int:
     from firesim.evaluation import FireTrialSpec, compare, record_trial
     from learner.evaluation import trial_seeds
-    from learner.progress import Progress
+    from plumbing.progress import Progress
 
     if args.scheduler and args.executor != "dask":
         raise InputError("--scheduler: goes with --executor dask")
@@ -382,58 +381,34 @@ def _summary_text(summary: dict) -> str:
 
 
 def command_demo(args: argparse.Namespace) -> int:
-    import shutil
     import time
 
-    from firesim.evaluation import FireTrialSpec, compare, record_trial
-    from firesim.learning import train_policy
-    from learner.evaluation import read_rows, trial_seeds
-    from learner.progress import Progress
+    from firesim.experiments import paper_demo, paper_table
+    from plumbing.progress import Progress
 
     start = time.perf_counter()
-    folder = args.out / "firesim_demo"
-    if folder.exists():
-        shutil.rmtree(folder)  # the demo's own output from an earlier run
-    folder.mkdir(parents=True)
-    trained = train_policy(iterations=500)
-    planner = trained.planner
-    policy_path = folder / "learned.yaml"
-    trained.policy.save(policy_path)
-    print(f"1. trained on the six bundled demonstrations: reproduces {planner.train_agreement_:.0%} of them "
-          f"-> {policy_path}")
-    spec = FireTrialSpec(str(policy_path.resolve()), "default", args.ticks)
+
+    def trained(result, path: Path) -> None:
+        print(f"1. trained on the six bundled demonstrations: reproduces {result.planner.train_agreement_:.0%} of "
+              f"them -> {path}")
+
     with Progress(args.trials, "2. paired trials", enabled=None if not args.quiet else False) as bar:
-        summary = compare(spec, args.trials, args.seed, folder, workers=args.workers, on_row=bar.advance)
-    rows = sorted(read_rows(folder / "trials.jsonl"), key=lambda r: r["trial"])
-    telling = max(rows, key=lambda r: r["policy"] - r["baseline"])
-    seeds = trial_seeds(args.seed, args.trials)
-    recording_path = args.out / "firesim_demo.rrd"
-    record_trial(FireTrialSpec(spec.policy, "default", args.ticks), telling["trial"], seeds[telling["trial"]],
-                 recording_path)
-    print(f"2. {args.trials} paired trials of {args.ticks} ticks (3 agents, 18 buildings) -> {folder}/")
+        demo = paper_demo(args.out, args.trials, args.ticks, args.seed, args.workers, trained, bar.advance)
+    telling = demo.telling
+    print(f"2. {args.trials} paired trials of {args.ticks} ticks (3 agents, 18 buildings) -> {demo.folder}/")
     print(f"3. trial {telling['trial']} (learned {telling['policy']:.0%} vs default {telling['baseline']:.0%}) "
-          f"recorded side by side -> {recording_path}  (open with: rerun {recording_path})\n")
-    mean_gap = summary["mean_policy"] - summary["mean_baseline"]
-    table = [
-        ("", "paper (IROS 2010)", "this run"),
-        ("trials", "100", str(summary["trials"])),
-        ("learned beats default", "63", str(summary["wins"])),
-        ("learned loses", "-", str(summary["losses"])),
-        ("mean value remaining, learned", "64%", f"{summary['mean_policy']:.0%}"),
-        ("mean value remaining, default", "53%", f"{summary['mean_baseline']:.0%}"),
-        ("mean gap (points)", "11", f"{100 * mean_gap:.1f}"),
-        ("Wilcoxon p", "5e-6", f"{summary['p_value']:.1g}"),
-    ]
-    for name, paper, ours in table:
+          f"recorded side by side -> {demo.recording}  (open with: rerun {demo.recording})\n")
+    for name, paper, ours in paper_table(demo.summary):
         print(f"  {name:<32} {paper:>18} {ours:>10}")
-    print(f"\ndone in {time.perf_counter() - start:.0f} s; histogram: {folder / 'histogram.png'}")
+    print(f"\ndone in {time.perf_counter() - start:.0f} s; histogram: {demo.folder / 'histogram.png'}")
     return 0
 
 
 def command_maps(args: argparse.Namespace) -> int:
-    from firesim.maps import LICENCE, catalogue
+    from firesim.maps import LICENCE
+    from firesim.world_files import bundled_catalogue
 
-    rows = catalogue()
+    rows = bundled_catalogue()
     if args.json:
         print(strict_json({"maps": rows}))
         return 0

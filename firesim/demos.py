@@ -32,7 +32,7 @@ from firesim.tasks import TaskMarket, price_tasks
 from firesim.world import World
 from firesim.world_files import load_world, world_from_dict, world_to_dict
 from learner.examples import AllocationExample
-from learner.inputs import (
+from plumbing.inputs import (
     Fields,
     InputError,
     as_list,

@@ -7,13 +7,14 @@ from pathlib import Path
 
 import numpy as np
 
-from firesim.policy import resolve_policy
+from firesim.named_policies import resolve_policy
 from firesim.simulation import EpisodeSeeds, SimConfig, WorldModel, make_simulation, run_episode
 from firesim.world import World, generate_world
 from firesim.world_files import load_world
-from learner.evaluation import TrialLog, TrialRunner, file_digest, read_rows, trial_seeds, write_histogram
-from learner.inputs import atomic_write_text, strict_json
+from learner.evaluation import TrialLog, TrialRunner, file_digest, read_rows, trial_seeds
 from learner.statistics import paired_summary
+from plumbing.inputs import atomic_write_text, strict_json
+from plumbing.plots import write_histogram
 
 _WORLDS: dict[str, World] = {}  # world files loaded once per worker process
 

@@ -23,7 +23,7 @@ from shapely.geometry import MultiPolygon
 from firesim import geometry
 from firesim.grid import DEFAULT_CELL, check_world_fits
 from firesim.world import Building, World
-from learner.inputs import InputError, read_json
+from plumbing.inputs import InputError, read_json
 
 EARTH_RADIUS = 6_371_008.8  # metres (mean)
 MARGIN = 20.0  # metres of open ground around the footprints

@@ -44,16 +44,3 @@ def resolve_world_path(spec: str | Path) -> Path:
 
 def map_names() -> list[str]:
     return [m.name for m in BUNDLED]
-
-
-def catalogue() -> list[dict]:
-    """name, place, buildings (as loaded), skipped features and licence of every bundled map."""
-    from firesim.world_files import load_world
-
-    rows = []
-    for bundled in BUNDLED:
-        world = load_world(bundled.path)
-        rows.append({"name": bundled.name, "place": bundled.place, "buildings": world.n_buildings,
-                     "skipped": world.skipped, "size_m": [round(world.size[0]), round(world.size[1])],
-                     "licence": LICENCE})
-    return rows

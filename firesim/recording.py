@@ -11,6 +11,7 @@ that north is up in the viewer, whose 2D views draw y down.
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -240,6 +241,18 @@ def close(stream: rr.RecordingStream, *recorders: EpisodeRecorder) -> None:
         recorder.flush()
     stream.flush()
     stream.disconnect()
+
+
+@contextmanager
+def recorded_episode(path: str | Path | None, spawn: bool, sim: Simulation, run: str):
+    """An EpisodeRecorder of `sim` under `run`, to a file (or a spawned viewer), closed on the
+    way out whatever happens, so an interrupted episode still leaves a recording that verifies."""
+    stream = open_recording(path, run_blueprint(run), spawn=spawn)
+    recorder = EpisodeRecorder(stream, run, sim)
+    try:
+        yield recorder
+    finally:
+        close(stream, recorder)
 
 
 # ------------------------------------------------------------------ demonstrations and training

@@ -14,7 +14,7 @@ import numpy as np
 from shapely.geometry import MultiPolygon, Polygon
 
 from firesim import geometry
-from learner.inputs import InputError
+from plumbing.inputs import InputError
 
 
 class WorldError(InputError):

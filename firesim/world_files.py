@@ -12,9 +12,9 @@ from shapely.geometry import MultiPolygon, Polygon
 from firesim import geometry
 from firesim.geojson import is_geojson, load_geojson
 from firesim.grid import DEFAULT_CELL, check_world_fits
-from firesim.maps import resolve_world_path
+from firesim.maps import BUNDLED, LICENCE, resolve_world_path
 from firesim.world import Building, World
-from learner.inputs import (
+from plumbing.inputs import (
     Fields,
     as_list,
     atomic_write_text,
@@ -179,4 +179,15 @@ def _polygon(value) -> np.ndarray:
     return points
 
 
-__all__ = ["WORLD_VERSION", "load_world", "save_world", "world_from_dict", "world_to_dict"]
+def bundled_catalogue() -> list[dict]:
+    """name, place, buildings (as loaded), skipped features, size and licence of every bundled map."""
+    rows = []
+    for bundled in BUNDLED:
+        world = load_world(bundled.path)
+        rows.append({"name": bundled.name, "place": bundled.place, "buildings": world.n_buildings,
+                     "skipped": world.skipped, "size_m": [round(world.size[0]), round(world.size[1])],
+                     "licence": LICENCE})
+    return rows
+
+
+__all__ = ["WORLD_VERSION", "bundled_catalogue", "load_world", "save_world", "world_from_dict", "world_to_dict"]

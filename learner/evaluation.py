@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from learner.inputs import InputError, atomic_write_text, short_repr, short_text, strict_json
+from plumbing.inputs import InputError, atomic_write_text, short_repr, short_text, strict_json
 
 TrialFunction = Callable[[int, int, Any], dict]
 
@@ -286,30 +286,3 @@ def _run_dask(client, scheduler: str | None, trial: TrialFunction, spec: Any, se
         for future in pending:
             with contextlib.suppress(Exception):
                 future.cancel()
-
-
-def write_histogram(path: Path, policy: np.ndarray, baseline: np.ndarray, policy_name: str, baseline_name: str,
-                    xlabel: str, title: str) -> None:
-    """The two distributions of scores, as the paper's Figure 5 (matplotlib, no display)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=120)
-    low = min(policy.min(), baseline.min())
-    high = max(policy.max(), baseline.max())
-    bins = np.linspace(low, high, 21) if high > low else 10
-    ax.hist(baseline, bins=bins, alpha=0.6, label=f"{baseline_name} (mean {baseline.mean():.3f})", color="#9e9e9e")
-    ax.hist(policy, bins=bins, alpha=0.6, label=f"{policy_name} (mean {policy.mean():.3f})", color="#ef6c00")
-    ax.axvline(baseline.mean(), color="#616161", linestyle="--")
-    ax.axvline(policy.mean(), color="#e65100", linestyle="--")
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel("trials")
-    ax.set_title(title, fontsize=10)
-    ax.legend()
-    fig.tight_layout()
-    tmp = path.with_suffix(".tmp.png")
-    fig.savefig(tmp)
-    plt.close(fig)
-    os.replace(tmp, path)

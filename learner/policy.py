@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from learner.inputs import Fields, InputError, as_list, as_mapping, atomic_write_text, finite_number, read_yaml
+from plumbing.inputs import Fields, InputError, as_list, as_mapping, atomic_write_text, finite_number, read_yaml
 
 POLICY_VERSION = 1
 

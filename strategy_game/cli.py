@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from learner.commands import (
+from plumbing.commands import (
     OneLineParser,
     int_option,
     output_file,
@@ -17,7 +17,7 @@ from learner.commands import (
     refuse_overwriting_inputs,
     run_command,
 )
-from learner.inputs import strict_json
+from plumbing.inputs import strict_json
 
 PROG = "strategy-game"
 seed_int = int_option(0, 2**63 - 1)
@@ -168,19 +168,10 @@ def command_play(args: argparse.Namespace) -> int:
 
 
 def command_demos_expert(args: argparse.Namespace) -> int:
-    from strategy_game.demos import GameDemonstration, save_game_demos
-    from strategy_game.evaluation import ExpertPlayer
-    from strategy_game.features import placement_order
-    from strategy_game.opponents import resolve_opponent
-    from strategy_game.rules import GameParams, draw_advantages
+    from strategy_game.demos import save_game_demos
+    from strategy_game.experiments import expert_demonstrations
 
-    opponent = resolve_opponent(args.opponent)
-    params = GameParams()
-    expert = ExpertPlayer(opponent, params)
-    demos = []
-    for advantages in draw_advantages(np.random.default_rng(args.seed), args.count, params):
-        offense, defense = expert.allocate(advantages, params.n_agents)
-        demos.append(GameDemonstration(advantages, offense, defense, placement_order(offense, defense, advantages)))
+    demos = expert_demonstrations(args.opponent, args.count, np.random.default_rng(args.seed))
     save_game_demos(args.out, args.opponent, demos)
     print(f"{len(demos)} expert demonstrations against {args.opponent} written to {args.out}")
     return 0
@@ -248,46 +239,15 @@ def table(summary: dict) -> str:
 
 
 def command_demo(args: argparse.Namespace) -> int:
-    from strategy_game.demos import GameDemonstration
-    from strategy_game.evaluation import ExpertPlayer
-    from strategy_game.features import placement_order
-    from strategy_game.learning import train
-    from strategy_game.opponents import resolve_opponent
-    from strategy_game.recording import record_game
-    from strategy_game.rules import GameParams, draw_advantages, offense_chance
+    from strategy_game.experiments import record_telling_game, table_one
 
-    params = GameParams()
     folder = args.out / "strategy_game_demo"
     folder.mkdir(parents=True, exist_ok=True)
-    for k, name in enumerate(("sneaky", "blitz")):
-        opponent = resolve_opponent(name)
-        expert = ExpertPlayer(opponent, params)
-        demos = []
-        for advantages in draw_advantages(np.random.default_rng([args.seed, k, 0]), 16, params):
-            o, d = expert.allocate(advantages, params.n_agents)
-            demos.append(GameDemonstration(advantages, o, d, placement_order(o, d, advantages)))
-        policy, planner = train(demos, 500)
-        policy_path = folder / f"learned_vs_{name}.yaml"
-        policy.save(policy_path)
-        summary = run_comparison(name, str(policy_path), 200, args.seed + k, folder / name)
-        print(f"trained on 16 expert games against {name} (reproduces {planner.train_agreement_:.0%} of the "
+    for summary, agreement in table_one(folder, args.seed, run_comparison):
+        print(f"trained on 16 expert games against {summary['opponent']} (reproduces {agreement:.0%} of the "
               f"placements)\n{table(summary)}\n")
-    from strategy_game.expert import BestResponse
-
-    opponent = resolve_opponent("blitz")
-    player = resolve_player(str(folder / "learned_vs_blitz.yaml"), opponent, "blitz")
-    rng = np.random.default_rng(args.seed)
-    pricer = BestResponse(params)
-    index = {tuple(row): i for i, row in enumerate(pricer.options)}
-
-    def expected(a: np.ndarray) -> float:  # the learned strategy's exact expected score in a game
-        return pricer.expected_scores(a, [opponent.allocate(a, params.n_agents, rng)])[
-            index[tuple(np.concatenate(player.allocate(a, params.n_agents)))]]
-
-    advantages = max(draw_advantages(rng, 20, params), key=expected)  # a telling game: where defense pays
     recording = args.out / "strategy_game_demo.rrd"
-    record_game(recording, advantages, player.allocate(advantages, params.n_agents), opponent.allocate(
-        advantages, params.n_agents, rng), offense_chance(advantages, params), rng, ("learned", "blitz"))
+    record_telling_game(folder / "learned_vs_blitz.yaml", recording, args.seed)
     print(f"results in {folder}/; a game of the learned strategy against blitz: {recording}")
     return 0
 

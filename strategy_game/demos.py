@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from learner.inputs import Fields, as_list, atomic_write_text, fraction, read_yaml
+from plumbing.inputs import Fields, as_list, atomic_write_text, fraction, read_yaml
 from strategy_game.features import placement_order, task_features
 from strategy_game.rules import GameParams
 

@@ -10,9 +10,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from scipy import stats
 
-from learner.inputs import atomic_write_text, strict_json
+from learner.statistics import paired_test
+from plumbing.inputs import atomic_write_text, strict_json
 from strategy_game.expert import BestResponse
 from strategy_game.opponents import Opponent, checked_allocation
 from strategy_game.rules import GameParams, draw_advantages, play
@@ -54,12 +54,7 @@ def summarise(opponent: str, scores: dict[str, np.ndarray], seed: int) -> dict:
             for name, s in scores.items()]
     summary = {"opponent": opponent, "trials": len(next(iter(scores.values()))), "seed": seed, "rows": rows}
     if "learned" in scores and "best_tuned" in scores:
-        difference = scores["learned"] - scores["best_tuned"]
-        nonzero = difference[difference != 0]
-        summary["learned_vs_best_tuned"] = {
-            "mean_difference": float(difference.mean()), "wins": int((difference > 0).sum()),
-            "losses": int((difference < 0).sum()), "ties": int((difference == 0).sum()),
-            "p_value": float(stats.wilcoxon(nonzero).pvalue) if nonzero.size else 1.0}
+        summary["learned_vs_best_tuned"] = paired_test(scores["learned"], scores["best_tuned"])
     return summary
 
 

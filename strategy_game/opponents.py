@@ -15,7 +15,7 @@ from typing import Protocol
 
 import numpy as np
 
-from learner.inputs import InputError, short_repr, short_text
+from plumbing.inputs import InputError, short_repr, short_text
 
 
 class Opponent(Protocol):

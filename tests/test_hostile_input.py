@@ -18,8 +18,8 @@ from hypothesis import strategies as st
 from firesim.cli import main as firesim_main
 from firesim.demos import load_demos
 from firesim.world_files import load_world
-from learner.inputs import MAX_DEPTH, InputError, read_json, read_yaml
 from learner.policy import LinearPolicy
+from plumbing.inputs import MAX_DEPTH, InputError, read_json, read_yaml
 from strategy_game.cli import main as game_main
 from strategy_game.demos import load_game_demos
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 import sys
 
 from firesim import recording
-from firesim.policy import resolve_policy
+from firesim.named_policies import resolve_policy
 from firesim.simulation import SimConfig, make_simulation
 
 

@@ -6,8 +6,8 @@ import yaml
 
 from firesim.demos import ScenePricer, bundled_path, load_demos, save_demos
 from firesim.features import FEATURE_NAMES
-from learner.inputs import InputError
 from learner.mmp import MaxMarginPlanner
+from plumbing.inputs import InputError
 
 BAD = Path(__file__).resolve().parents[1] / "data" / "bad"
 

@@ -6,7 +6,7 @@ import pytest
 from firesim.evaluation import FireTrialSpec, compare, fire_trial, record_trial
 from firesim.simulation import SimConfig, make_simulation, run_episode
 from learner.evaluation import read_rows, trial_seeds
-from learner.inputs import InputError
+from plumbing.inputs import InputError
 
 SPEC = FireTrialSpec("expert", "default", ticks=60)
 

@@ -6,7 +6,7 @@ import shapely
 
 from firesim.simulation import SimConfig, make_simulation
 from firesim.world_files import load_world
-from learner.inputs import InputError
+from plumbing.inputs import InputError
 
 LAT0, LON0 = 60.53, 26.94
 

@@ -6,7 +6,7 @@ import yaml
 
 from firesim.world import TownLayout, generate_world
 from firesim.world_files import load_world, save_world
-from learner.inputs import InputError
+from plumbing.inputs import InputError
 
 BAD = Path(__file__).resolve().parents[1] / "data" / "bad"
 

@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 import yaml
 
-from learner.inputs import InputError
 from learner.policy import LinearPolicy
+from plumbing.inputs import InputError
 
 
 def test_policies_round_trip_and_bias_by_feature_name(tmp_path):

@@ -3,7 +3,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from learner.inputs import InputError
+from plumbing.inputs import InputError
 from strategy_game.expert import BestResponse
 from strategy_game.opponents import Blitz, Sneaky, checked_allocation, resolve_opponent
 from strategy_game.rules import (

@@ -13,7 +13,7 @@ import warnings
 from collections.abc import Callable
 from pathlib import Path
 
-from learner.inputs import InputError, UndefinedNumber, short_repr, short_text
+from plumbing.inputs import InputError, UndefinedNumber, short_repr, short_text
 
 
 class OneLineParser(argparse.ArgumentParser):

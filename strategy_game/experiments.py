@@ -1,0 +1,60 @@
+"""The game's demonstration, as the paper's Table I: for each opponent, 16 expert games,
+500 MMP iterations, 200 games of every strategy; and one telling game recorded."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from learner.policy import LinearPolicy
+from strategy_game.demos import GameDemonstration
+from strategy_game.evaluation import ExpertPlayer
+from strategy_game.expert import BestResponse
+from strategy_game.features import FEATURE_NAMES, placement_order
+from strategy_game.learning import LearnedPlayer, train
+from strategy_game.opponents import resolve_opponent
+from strategy_game.recording import record_game
+from strategy_game.rules import GameParams, draw_advantages, offense_chance
+
+
+def expert_demonstrations(opponent_name: str, count: int, rng: np.random.Generator,
+                          params: GameParams = GameParams()) -> list[GameDemonstration]:
+    expert = ExpertPlayer(resolve_opponent(opponent_name), params)
+    demos = []
+    for advantages in draw_advantages(rng, count, params):
+        offense, defense = expert.allocate(advantages, params.n_agents)
+        demos.append(GameDemonstration(advantages, offense, defense, placement_order(offense, defense, advantages)))
+    return demos
+
+
+def table_one(folder: Path, seed: int, compare: Callable[[str, str, int, int, Path], dict],
+              params: GameParams = GameParams()) -> list[tuple[dict, float]]:
+    """For sneaky and blitz: train on 16 expert games, compare over 200; (summary, agreement) each."""
+    results = []
+    for k, name in enumerate(("sneaky", "blitz")):
+        demos = expert_demonstrations(name, 16, np.random.default_rng([seed, k, 0]), params)
+        policy, planner = train(demos, 500)
+        policy_path = folder / f"learned_vs_{name}.yaml"
+        policy.save(policy_path)
+        results.append((compare(name, str(policy_path), 200, seed + k, folder / name), planner.train_agreement_))
+    return results
+
+
+def record_telling_game(policy_path: Path, recording: Path, seed: int, params: GameParams = GameParams()) -> None:
+    """Of 20 games against blitz, record the one where the learned strategy expects to score most."""
+    opponent = resolve_opponent("blitz")
+    player = LearnedPlayer(LinearPolicy.load(policy_path, domain="strategy_game", known_features=FEATURE_NAMES),
+                           name=policy_path.stem)
+    rng = np.random.default_rng(seed)
+    pricer = BestResponse(params)
+    index = {tuple(row): i for i, row in enumerate(pricer.options)}
+
+    def expected(a: np.ndarray) -> float:  # the learned strategy's exact expected score in a game
+        return pricer.expected_scores(a, [opponent.allocate(a, params.n_agents, rng)])[
+            index[tuple(np.concatenate(player.allocate(a, params.n_agents)))]]
+
+    advantages = max(draw_advantages(rng, 20, params), key=expected)  # a telling game: where defense pays
+    record_game(recording, advantages, player.allocate(advantages, params.n_agents), opponent.allocate(
+        advantages, params.n_agents, rng), offense_chance(advantages, params), rng, ("learned", "blitz"))
