@@ -14,8 +14,8 @@ import numpy as np
 
 from firesim.demos import Demonstration, Scene, ScenePricer, load_demos, save_demos
 from firesim.render import draw_scene
-from firesim.simulation import NO_TARGET, SimConfig, Simulation, make_simulation
-from market import sequential_auction
+from firesim.simulation import SimConfig, Simulation, make_simulation
+from market import UNASSIGNED, sequential_auction
 
 
 class EndOfInput(Exception):
@@ -34,7 +34,7 @@ def scene_table(sim: Simulation, scene: Scene, pricer: ScenePricer) -> tuple[str
     market = pricer.price(scene)
     ids = [b.id for b in scene.world.buildings]
     assignment = sequential_auction(market.base).task_of_agent
-    suggestion = np.where(assignment >= 0, market.tasks[np.maximum(assignment, 0)], NO_TARGET)
+    suggestion = np.where(assignment >= 0, market.tasks[np.maximum(assignment, 0)], UNASSIGNED)
     names = market.features.names
     lines = ["responders:"]
     for i, (x, y) in enumerate(scene.agents):
@@ -87,7 +87,7 @@ def author(out: Path, config: SimConfig, seed: int, world: str, n_buildings: int
 def _ask_allocation(scene: Scene, suggestion: np.ndarray, read, write) -> np.ndarray:
     ids = [b.id for b in scene.world.buildings]
     index = scene.world.building_index()
-    allocation = np.full(len(scene.agents), NO_TARGET, dtype=np.int64)
+    allocation = np.full(len(scene.agents), UNASSIGNED, dtype=np.int64)
     for agent in range(len(scene.agents)):
         while True:
             answer = _ask(f"a{agent} -> building id [{ids[suggestion[agent]]}]: ", read) or ids[suggestion[agent]]

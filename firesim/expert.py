@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from firesim.simulation import NO_TARGET, Simulation
-from market import sequential_auction
+from firesim.simulation import Simulation
+from market import UNASSIGNED, sequential_auction
 
 
 @dataclass(frozen=True)
@@ -99,7 +99,7 @@ class Expert:
 
     def _market_allocation(self, sim: Simulation, market) -> np.ndarray:
         assignment = sequential_auction(market.base)
-        return np.where(assignment.task_of_agent >= 0, market.tasks[assignment.task_of_agent], NO_TARGET)
+        return np.where(assignment.task_of_agent >= 0, market.tasks[assignment.task_of_agent], UNASSIGNED)
 
     def _candidates(self, sim: Simulation, market, fires: np.ndarray) -> np.ndarray:
         """One allocation per set of fires to fight, responders matched to the set by the market.
@@ -120,13 +120,13 @@ class Expert:
         for subset in itertools.combinations(pool, busy):
             columns = [column[int(fires[f])] for f in subset]
             won = sequential_auction(market.base[:, columns]).task_of_agent
-            out.append(np.where(won >= 0, fires[np.array(subset)][np.maximum(won, 0)], NO_TARGET))
+            out.append(np.where(won >= 0, fires[np.array(subset)][np.maximum(won, 0)], UNASSIGNED))
         return np.array(out, dtype=np.int64).reshape(-1, n_agents)
 
     def _complete(self, sim: Simulation, market, targets: np.ndarray) -> np.ndarray:
         """Responders without a fire go where the market would send them among the tasks left."""
         targets = targets.copy()
-        idle = np.flatnonzero(targets == NO_TARGET)
+        idle = np.flatnonzero(targets == UNASSIGNED)
         if idle.size:
             open_tasks = np.flatnonzero(~np.isin(market.tasks, targets))
             if open_tasks.size:
@@ -173,7 +173,7 @@ class Expert:
         eta = np.zeros((n_candidates, n_agents))
         for agent in range(n_agents):
             chosen = targets[:, agent]
-            ok = chosen != NO_TARGET
+            ok = chosen != UNASSIGNED
             distance = sim.navigation.travel_distance(chosen[ok], cells[agent:agent + 1])[0]
             eta[ok, agent] = distance / sim.config.agent_speed
         # Only the cells fire can reach matter: those of buildings linked to a burning one by
@@ -192,16 +192,16 @@ class Expert:
             flat = (offsets + building_of_cell[None, :])[burning]
             building_burning.ravel()[flat] = True
             # a responder whose fire is out moves on to the nearest building still burning
-            assigned = targets != NO_TARGET
+            assigned = targets != UNASSIGNED
             done = assigned & (eta <= 0) & ~building_burning[rows, np.maximum(targets, 0)]
             if done.any():
                 c, a = np.nonzero(done)
                 options = np.where(building_burning[c], between[targets[c, a]], np.inf)
                 nearest = np.argmin(options, axis=1)
                 found = np.isfinite(options[np.arange(len(c)), nearest])
-                targets[c, a] = np.where(found, nearest, NO_TARGET)
+                targets[c, a] = np.where(found, nearest, UNASSIGNED)
                 eta[c, a] = np.where(found, options[np.arange(len(c)), nearest], 0.0)
-            working = (targets != NO_TARGET) & (eta <= 0)
+            working = (targets != UNASSIGNED) & (eta <= 0)
             crews = np.zeros(n_candidates * n_buildings)
             np.add.at(crews, (offsets + np.maximum(targets, 0))[working], 1.0)
             suppression = crews.reshape(n_candidates, n_buildings)[:, building_of_cell] * params.suppression

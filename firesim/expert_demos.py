@@ -13,8 +13,9 @@ import numpy as np
 
 from firesim.demos import Demonstration, Scene
 from firesim.expert import Expert
-from firesim.simulation import NO_TARGET, SimConfig, make_simulation
+from firesim.simulation import SimConfig, make_simulation
 from firesim.world import World
+from market import UNASSIGNED
 
 
 def expert_demonstrations(count: int, seed: int, config: SimConfig, world: str | World = "random",
@@ -30,7 +31,7 @@ def expert_demonstrations(count: int, seed: int, config: SimConfig, world: str |
             targets = expert.allocate(sim)
             teaches = (expert.replanned and expert.last_default is not None
                        and not np.array_equal(targets, expert.last_default)
-                       and (targets != NO_TARGET).all() and sim.tick - last >= spacing)
+                       and (targets != UNASSIGNED).all() and sim.tick - last >= spacing)
             if teaches:
                 demos.append(Demonstration(Scene.of(sim), targets.copy(),
                                            name=f"expert-episode{episode}-tick{sim.tick}",

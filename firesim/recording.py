@@ -18,7 +18,8 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from firesim.simulation import NO_TARGET, Simulation
+from firesim.simulation import Simulation
+from market import UNASSIGNED
 
 APPLICATION_ID = "firesim"
 
@@ -155,7 +156,7 @@ class EpisodeRecorder:
         tick = sim.tick
         self._ticks.append(tick)
         self._positions.append(sim.positions.copy())
-        assigned = np.flatnonzero(sim.targets != NO_TARGET)
+        assigned = np.flatnonzero(sim.targets != UNASSIGNED)
         self._origins.append(sim.positions[assigned])
         self._vectors.append(self.centroids[sim.targets[assigned]] - sim.positions[assigned])
         self._arrow_colours.append(self._agent_colours[assigned])
@@ -227,7 +228,7 @@ class EpisodeRecorder:
         lines += [(f"{ids[b]} burnt out", "ERROR") for b in events.burnt_out]
         for agent in events.reassigned:
             target = sim.targets[agent]
-            lines.append((f"a{agent} -> {ids[target] if target != NO_TARGET else 'idle'}", "DEBUG"))
+            lines.append((f"a{agent} -> {ids[target] if target != UNASSIGNED else 'idle'}", "DEBUG"))
         for text, level in lines:
             self._event_ticks.append(sim.tick)
             self._event_text.append(text)

@@ -20,9 +20,7 @@ from firesim.policy import DefaultPolicy, Policy
 from firesim.tasks import TaskMarket, price_tasks
 from firesim.world import World, WorldError, generate_world
 from firesim.world_files import load_world
-from market import sequential_auction
-
-NO_TARGET = -1
+from market import UNASSIGNED, sequential_auction
 
 
 @dataclass(frozen=True)
@@ -84,7 +82,7 @@ class Simulation:
                                                   config.fire)
         self.physics = ResponderPhysics(world, self._start_positions(), config.agent_radius)
         self.positions = self.physics.positions()
-        self.targets = np.full(config.n_agents, NO_TARGET, dtype=np.int64)
+        self.targets = np.full(config.n_agents, UNASSIGNED, dtype=np.int64)
         self.working = np.zeros(config.n_agents, dtype=bool)
         self.tick = 0
         self.health = firemodel.building_health(self.fire_state, self.fire_grid)
@@ -148,7 +146,7 @@ class Simulation:
             self.timings["features"] += now - clock
             clock = now
         assignment = sequential_auction(market.base + bias[None, :])
-        targets = np.where(assignment.task_of_agent >= 0, market.tasks[assignment.task_of_agent], NO_TARGET)
+        targets = np.where(assignment.task_of_agent >= 0, market.tasks[assignment.task_of_agent], UNASSIGNED)
         if self.timings is not None:
             self.timings["market"] += time.perf_counter() - clock
         return targets
@@ -177,7 +175,7 @@ class Simulation:
         sub_dt = config.dt / config.substeps
         # In a large world a responder with no fire to fight waits where it is: walking it to
         # the nearest intact building would cost a navigation field over the whole town.
-        heading = self.targets != NO_TARGET
+        heading = self.targets != UNASSIGNED
         if not self.navigation.eager:
             heading &= self.burning[np.maximum(self.targets, 0)]
         moving = np.flatnonzero(heading)

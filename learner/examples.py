@@ -11,9 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from market import optimal_assignment, sequential_auction
-
-NONE = -1
+from market import UNASSIGNED, optimal_assignment, sequential_auction
 
 
 @dataclass(frozen=True)
@@ -33,11 +31,11 @@ class AllocationExample:
         return sequential_auction(profits).task_of_agent
 
     def _features_of(self, allocation: np.ndarray) -> np.ndarray:
-        chosen = allocation[allocation != NONE]
+        chosen = allocation[allocation != UNASSIGNED]
         return self.features[chosen].sum(axis=0)
 
     def _base_of(self, allocation: np.ndarray) -> float:
-        agents = np.flatnonzero(allocation != NONE)
+        agents = np.flatnonzero(allocation != UNASSIGNED)
         return float(self.base[agents, allocation[agents]].sum())
 
     def demonstrated_features(self) -> np.ndarray:
@@ -46,8 +44,8 @@ class AllocationExample:
     def hamming(self, allocation: np.ndarray) -> float:
         """Demonstrated decisions that `allocation` gets wrong."""
         if self.decision == "task":
-            return float(len(set(self.demonstrated[self.demonstrated != NONE].tolist())
-                             - set(allocation[allocation != NONE].tolist())))
+            return float(len(set(self.demonstrated[self.demonstrated != UNASSIGNED].tolist())
+                             - set(allocation[allocation != UNASSIGNED].tolist())))
         return float(np.count_nonzero(allocation != self.demonstrated))
 
     def loss_augmented(self, w: np.ndarray, loss_scale: float = 1.0) -> tuple[np.ndarray, float, float]:
@@ -58,7 +56,7 @@ class AllocationExample:
         """
         profits = self.base + (self.features @ w)[None, :]
         wrong = np.ones_like(profits)
-        demo_agents = np.flatnonzero(self.demonstrated != NONE)
+        demo_agents = np.flatnonzero(self.demonstrated != UNASSIGNED)
         if self.decision == "task":
             wrong[:, self.demonstrated[demo_agents]] = 0.0  # any agent on a demonstrated task is right
         else:

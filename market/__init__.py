@@ -4,8 +4,8 @@ The market knows nothing of any domain: it sees a profit matrix (agents x tasks)
 returns who does what. A profit of -inf marks a pair that must never be awarded.
 """
 
-from market.assignment import Assignment
+from market.assignment import UNASSIGNED, Assignment
 from market.auction import sequential_auction
 from market.optimal import optimal_assignment
 
-__all__ = ["Assignment", "sequential_auction", "optimal_assignment"]
+__all__ = ["UNASSIGNED", "Assignment", "sequential_auction", "optimal_assignment"]

@@ -117,8 +117,7 @@ def resolve_player(spec: str, opponent, exclude: str | None):
 
 def command_run(args: argparse.Namespace) -> int:
     from strategy_game.opponents import checked_allocation, resolve_opponent
-    from strategy_game.recording import matchups, record_game
-    from strategy_game.rules import GameParams, draw_advantages, offense_chance
+    from strategy_game.rules import GameParams, draw_advantages, play_one
 
     opponent = resolve_opponent(args.opponent)
     player = resolve_player(args.policy, opponent, exclude=args.opponent)
@@ -127,31 +126,22 @@ def command_run(args: argparse.Namespace) -> int:
     advantages = draw_advantages(np.random.default_rng(game_seed), 1, params)[0]
     theirs = checked_allocation(opponent, advantages, params.n_agents, np.random.default_rng(opponent_seed))
     ours = tuple(np.asarray(x) for x in player.allocate(advantages, params.n_agents, None))
-    chance = offense_chance(advantages, params)
+    outcome = play_one(ours, theirs, advantages, np.random.default_rng(matchup_seed), params)
     name = args.policy if args.policy in ("expert", "best_tuned", "default") else Path(args.policy).stem
     if args.record:
-        score = record_game(args.record, advantages, ours, theirs, chance, np.random.default_rng(matchup_seed),
-                            (name, args.opponent))
-    else:
-        rng = np.random.default_rng(matchup_seed)
-        points = []
-        for attack, guard in ((ours[0], theirs[1]), (theirs[0], ours[1])):
-            total = 0
-            for k in range(len(advantages)):
-                results = matchups(int(attack[k]), int(guard[k]), chance[k], rng)
-                total += int(attack[k]) - results.count(False) if guard[k] - results.count(True) <= 0 else 0
-            points.append(total)
-        score = points[0] - points[1]
+        from strategy_game.recording import record_game
+
+        record_game(args.record, advantages, ours, theirs, outcome, (name, args.opponent))
     result = {"opponent": args.opponent, "policy": name, "seed": args.seed,
               "advantages": [round(float(a), 4) for a in advantages],
               "ours": {"offense": ours[0].tolist(), "defense": ours[1].tolist()},
-              "theirs": {"offense": theirs[0].tolist(), "defense": theirs[1].tolist()}, "score": int(score)}
+              "theirs": {"offense": theirs[0].tolist(), "defense": theirs[1].tolist()}, "score": outcome.score}
     if args.json:
         print(strict_json(result))
     else:
         print(f"advantages {result['advantages']}\n{name}: offense {result['ours']['offense']}, defense "
               f"{result['ours']['defense']}\n{args.opponent}: offense {result['theirs']['offense']}, defense "
-              f"{result['theirs']['defense']}\nscore {score:+d}"
+              f"{result['theirs']['defense']}\nscore {outcome.score:+d}"
               + (f"; recording {args.record}" if args.record else ""))
     return 0
 

@@ -16,7 +16,7 @@ from strategy_game.features import FEATURE_NAMES, placement_order
 from strategy_game.learning import LearnedPlayer, train
 from strategy_game.opponents import resolve_opponent
 from strategy_game.recording import record_game
-from strategy_game.rules import GameParams, draw_advantages, offense_chance
+from strategy_game.rules import GameParams, draw_advantages, play_one
 
 
 def expert_demonstrations(opponent_name: str, count: int, rng: np.random.Generator,
@@ -56,5 +56,6 @@ def record_telling_game(policy_path: Path, recording: Path, seed: int, params: G
             index[tuple(np.concatenate(player.allocate(a, params.n_agents)))]]
 
     advantages = max(draw_advantages(rng, 20, params), key=expected)  # a telling game: where defense pays
-    record_game(recording, advantages, player.allocate(advantages, params.n_agents), opponent.allocate(
-        advantages, params.n_agents, rng), offense_chance(advantages, params), rng, ("learned", "blitz"))
+    ours, theirs = player.allocate(advantages, params.n_agents), opponent.allocate(advantages, params.n_agents, rng)
+    record_game(recording, advantages, ours, theirs, play_one(ours, theirs, advantages, rng, params),
+                ("learned", "blitz"))

@@ -14,19 +14,10 @@ import pymunk
 import rerun as rr
 import rerun.blueprint as rrb
 
+from strategy_game.rules import GameOutcome
+
 LANE_LENGTH, LANE_GAP, SPEED = 100.0, 20.0, 10.0  # metres, metres, metres per second
 OURS, THEIRS = (66, 165, 245), (239, 83, 80)
-
-
-def matchups(offense: int, defense: int, chance: float, rng: np.random.Generator) -> list[bool]:
-    """The matchups of one passage in order: True where the offense wins."""
-    results = []
-    while offense > 0 and defense > 0:
-        won = bool(rng.random() < chance)
-        results.append(won)
-        defense -= won
-        offense -= not won
-    return results
 
 
 def blueprint() -> rrb.Blueprint:
@@ -38,9 +29,10 @@ def blueprint() -> rrb.Blueprint:
         collapse_panels=True)
 
 
-def record_game(path: Path, advantages: np.ndarray, ours: tuple, theirs: tuple, chance: np.ndarray,
-                rng: np.random.Generator, names: tuple[str, str]) -> int:
-    """Play one game out in physics and write it to `path`; returns our score."""
+def record_game(path: Path, advantages: np.ndarray, ours: tuple, theirs: tuple, outcome: GameOutcome,
+                names: tuple[str, str]) -> int:
+    """Play one game out in physics, replaying the matchups `outcome` resolved (rules.play_one),
+    and write it to `path`; returns the score the physics counted (the outcome's)."""
     stream = rr.RecordingStream("strategy_game", make_default=False, make_thread_default=False)
     path.parent.mkdir(parents=True, exist_ok=True)
     stream.save(str(path), default_blueprint=blueprint())
@@ -69,8 +61,7 @@ def record_game(path: Path, advantages: np.ndarray, ours: tuple, theirs: tuple, 
     stream.log("game/events", rr.TextLog(f"{names[0]}: offense {list(map(int, ours[0]))}, defense "
                                          f"{list(map(int, ours[1]))}; {names[1]}: offense {list(map(int, theirs[0]))}, "
                                          f"defense {list(map(int, theirs[1]))}"), static=True)
-    plans = {(team, k): matchups(int((ours, theirs)[team][0][k]), int((theirs, ours)[team][1][k]), chance[k], rng)
-             for team in (0, 1) for k in range(p)}
+    plans = {key: list(results) for key, results in outcome.matchups.items()}
     points = [0, 0]
     for tick in range(40):
         stream.set_time("tick", sequence=tick)

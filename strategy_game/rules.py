@@ -34,7 +34,15 @@ def offense_chance(advantages: np.ndarray, params: GameParams = GameParams()) ->
 
 
 def survivors(offense: np.ndarray, defense: np.ndarray, chance: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Offense agents left when one side of each passage is exhausted (arrays of one shape).
+    """Offense agents left when one side of each passage is exhausted (arrays of one shape)."""
+    return resolve(offense, defense, chance, rng)[0]
+
+
+def resolve(offense: np.ndarray, defense: np.ndarray, chance: np.ndarray, rng: np.random.Generator,
+            keep_history: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
+    """The one resolution of matchups that every path replays (headless batches, `run`, the
+    recording and its physics): survivors, and with `keep_history` the (rounds, *shape) int8
+    outcome of each round (1 the offense won, 0 the defense won, -1 no matchup).
 
     Matchups are played in lockstep over all passages of all games: at most
     offense + defense - 1 rounds, each a Bernoulli draw where both sides still have agents.
@@ -42,14 +50,20 @@ def survivors(offense: np.ndarray, defense: np.ndarray, chance: np.ndarray, rng:
     attack = np.array(offense, dtype=np.int64, copy=True)
     guard = np.array(defense, dtype=np.int64, copy=True)
     rounds = int((attack + guard).max(initial=0))
+    history = []
     for _ in range(max(rounds - 1, 0)):
         fighting = (attack > 0) & (guard > 0)
         if not fighting.any():
             break
         offense_wins = rng.random(attack.shape) < chance
+        if keep_history:
+            history.append(np.where(fighting, offense_wins.astype(np.int8), np.int8(-1)))
         guard -= fighting & offense_wins
         attack -= fighting & ~offense_wins
-    return np.where(guard > 0, 0, attack)
+    left = np.where(guard > 0, 0, attack)
+    if not keep_history:
+        return left, None
+    return left, np.array(history, dtype=np.int8).reshape((len(history),) + attack.shape)
 
 
 def play(ours: tuple[np.ndarray, np.ndarray], theirs: tuple[np.ndarray, np.ndarray], advantages: np.ndarray,
@@ -59,6 +73,25 @@ def play(ours: tuple[np.ndarray, np.ndarray], theirs: tuple[np.ndarray, np.ndarr
     our_points = survivors(ours[0], theirs[1], chance, rng).sum(axis=-1)
     their_points = survivors(theirs[0], ours[1], chance, rng).sum(axis=-1)
     return our_points - their_points
+
+
+@dataclass(frozen=True)
+class GameOutcome:
+    score: int  # our points - theirs
+    matchups: dict  # (team, passage) -> [True where team's attacker beat a defender, ...] in order
+
+
+def play_one(ours: tuple[np.ndarray, np.ndarray], theirs: tuple[np.ndarray, np.ndarray], advantages: np.ndarray,
+             rng: np.random.Generator, params: GameParams = GameParams()) -> GameOutcome:
+    """One game, drawn exactly as `play` draws it, with every matchup's outcome kept (team 0 is us)."""
+    chance = offense_chance(advantages, params)[None]
+    score, matchups = 0, {}
+    for team, (attack, guard) in enumerate(((ours[0], theirs[1]), (theirs[0], ours[1]))):
+        left, history = resolve(np.asarray(attack)[None], np.asarray(guard)[None], chance, rng, keep_history=True)
+        score += (1 if team == 0 else -1) * int(left.sum())
+        for k in range(len(advantages)):
+            matchups[(team, k)] = [bool(o) for o in history[:, 0, k] if o >= 0]
+    return GameOutcome(score, matchups)
 
 
 def expected_survivors_table(chance: float, n_agents: int) -> np.ndarray:

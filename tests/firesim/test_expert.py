@@ -5,7 +5,8 @@ import numpy as np
 from firesim.demos import bundled_path, load_demos
 from firesim.expert import Expert
 from firesim.expert_demos import expert_demonstrations
-from firesim.simulation import NO_TARGET, SimConfig, Simulation
+from firesim.simulation import SimConfig, Simulation
+from market import UNASSIGNED
 
 
 def scene_simulation(name: str) -> Simulation:
@@ -32,7 +33,7 @@ def test_the_expert_drives_past_an_established_isolated_fire_to_save_a_block():
     sim.fire_state = replace(sim.fire_state, intensity=np.where(sim.fire_grid.building_of_cell == corner, 0.0,
                                                                  sim.fire_state.intensity))
     for _ in range(40):  # the lone house burns unattended for 40 s ...
-        sim.step(targets=np.array([NO_TARGET]))
+        sim.step(targets=np.array([UNASSIGNED]))
     ignite(sim, corner)  # ... then the block's corner catches fire
     expert = Expert()
     assert expert.plan(sim).tolist() == [corner] == demo.allocation.tolist()

@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 import shapely
 
-from firesim.simulation import NO_TARGET, SimConfig, Simulation, make_simulation, run_episode
+from firesim.simulation import SimConfig, Simulation, make_simulation, run_episode
 from firesim.world import World
+from market import UNASSIGNED
 
 from .conftest import box
 
@@ -87,7 +88,7 @@ def test_responders_at_a_burning_building_save_it(two_houses_world):
     attended, left_alone = sim_in(world, seed=3), sim_in(world, seed=3)
     for _ in range(300):
         attended.step()
-        left_alone.step(targets=np.array([NO_TARGET]))
+        left_alone.step(targets=np.array([UNASSIGNED]))
     assert attended.health[0] > left_alone.health[0] + 0.3
     assert not attended.burning[0]
 

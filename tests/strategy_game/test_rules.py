@@ -112,3 +112,35 @@ def test_the_expert_prices_allocations_exactly():
                              (np.tile(theirs[0], (n, 1)), np.tile(theirs[1], (n, 1))),
                              np.tile(advantages, (n, 1)), rng)
             assert simulated.mean() == pytest.approx(values[row], abs=0.06)
+
+
+def test_one_game_with_its_matchups_is_drawn_exactly_as_a_batch_of_one():
+    from strategy_game.rules import play_one
+
+    options = allocations(8, 3)
+    for seed in range(30):
+        rng = np.random.default_rng(seed)
+        a = rng.random(3)
+        ours, theirs = options[rng.integers(len(options))], options[rng.integers(len(options))]
+        ours, theirs = (ours[:3], ours[3:]), (theirs[:3], theirs[3:])
+        batch = play((ours[0][None], ours[1][None]), (theirs[0][None], theirs[1][None]), a[None],
+                     np.random.default_rng([seed, 1]))[0]
+        outcome = play_one(ours, theirs, a, np.random.default_rng([seed, 1]))
+        assert outcome.score == batch
+        for (team, k), results in outcome.matchups.items():
+            attack = (ours, theirs)[team][0][k]
+            guard = (theirs, ours)[team][1][k]
+            # each matchup removes one agent; the sequence ends when a side is empty
+            assert len(results) <= attack + guard - 1 if attack and guard else results == []
+            if attack and guard:
+                assert sum(results) == guard or len(results) - sum(results) == attack
+
+
+def test_the_recorded_game_counts_the_score_the_rules_resolved(tmp_path):
+    from strategy_game.recording import record_game
+    from strategy_game.rules import play_one
+
+    a = np.array([0.3, 0.6, 0.9])
+    ours, theirs = (np.array([2, 2, 0]), np.array([0, 0, 4])), (np.array([0, 0, 8]), np.array([0, 0, 0]))
+    outcome = play_one(ours, theirs, a, np.random.default_rng(5))
+    assert record_game(tmp_path / "g.rrd", a, ours, theirs, outcome, ("us", "them")) == outcome.score
