@@ -43,26 +43,32 @@ def tick_parts(ticks: int = 500, seeds: range = range(4)) -> dict[str, float]:
     return {f"{part}_us": 1e6 * seconds / n for part, seconds in totals.items()}
 
 
-def recording_cost(ticks: int = 500, seed: int = 0) -> float:
-    """Extra microseconds per tick that streaming an episode to an .rrd file costs."""
+def recording_cost(ticks: int = 500, seeds: range = range(3), policy: str = "default") -> float:
+    """Microseconds per tick the simulation's thread spends recording an episode to an .rrd
+    file (gathering, explanations, sending columns, closing), the median over `seeds`."""
     from firesim import recording
+    from firesim.named_policies import resolve_policy
 
-    headless = make_simulation(seed, SimConfig())
-    start = time.perf_counter()
-    for _ in range(ticks):
-        headless.step()
-    plain = time.perf_counter() - start
+    costs = []
     with tempfile.TemporaryDirectory() as folder:
-        sim = make_simulation(seed, SimConfig())
-        stream = recording.open_recording(Path(folder) / "bench.rrd", recording.run_blueprint("default"))
-        recorder = recording.EpisodeRecorder(stream, "default", sim)
-        start = time.perf_counter()
-        for _ in range(ticks):
-            sim.step()
-            recorder.log_tick(sim)
-        recording.close(stream, recorder)
-        recorded = time.perf_counter() - start
-    return 1e6 * max(recorded - plain, 0.0) / ticks
+        warm = make_simulation(0, SimConfig())  # the first recording of a process pays rerun's imports
+        recording.close(stream := recording.open_recording(Path(folder) / "warm.rrd", recording.run_blueprint("run")),
+                        recording.EpisodeRecorder(stream, "run", warm))
+        for seed in seeds:
+            sim = make_simulation(seed, SimConfig(), policy=resolve_policy(policy))
+            stream = recording.open_recording(Path(folder) / f"bench{seed}.rrd", recording.run_blueprint("run"))
+            start = time.perf_counter()
+            recorder = recording.EpisodeRecorder(stream, "run", sim)
+            spent = time.perf_counter() - start
+            for _ in range(ticks):
+                sim.step()
+                start = time.perf_counter()
+                recorder.log_tick(sim)
+                spent += time.perf_counter() - start
+            start = time.perf_counter()
+            recording.close(stream, recorder)
+            costs.append(1e6 * (spent + time.perf_counter() - start) / ticks)
+    return float(np.median(costs))
 
 
 def market_vs_optimal(n_agents: int = 100, n_tasks: int = 1000, repeats: int = 5, seed: int = 0) -> dict:
@@ -96,7 +102,14 @@ def run_bench(log: Callable[[str], None] | None = None) -> dict:
     result.update(tick_parts())
     say("  " + ", ".join(f"{k} {v:.1f}" for k, v in result.items() if k.endswith("_us")))
     result["recording_us_per_tick"] = recording_cost()
-    say(f"  recording {result['recording_us_per_tick']:.0f} us per tick")
+    with tempfile.TemporaryDirectory() as folder:
+        from firesim.learning import train_policy
+
+        learned = Path(folder) / "learned.yaml"
+        train_policy().policy.save(learned)
+        result["recording_learned_us_per_tick"] = recording_cost(policy=str(learned))
+    say(f"  recording, explanations included: {result['recording_us_per_tick']:.0f} us per tick (default policy), "
+        f"{result['recording_learned_us_per_tick']:.0f} (learned)")
     result["market_vs_optimal"] = market_vs_optimal()
     result["train_500_iterations_s"] = training_time()
     say(f"500 MMP iterations on the six bundled demonstrations: {result['train_500_iterations_s']:.2f} s")

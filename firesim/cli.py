@@ -148,6 +148,14 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--quiet", action="store_true", help="no progress bar")
     demo.set_defaults(handler=command_demo)
 
+    card = commands.add_parser("policy", help="describe a policy file: its card",
+                               description="What a policy's weights mean, in words and units (seconds of bias "
+                                           "per unit of feature), where it came from, and a bar chart.")
+    card.add_argument("policy_file", metavar="POLICY.yaml")
+    card.add_argument("--png", type=png_out, metavar="CARD.png", help="draw the card's bar chart to a PNG")
+    card.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    card.set_defaults(handler=command_policy)
+
     maps = commands.add_parser("maps", help="list the bundled real towns",
                                description="List the bundled OpenStreetMap towns, usable as --world NAME.")
     maps.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -401,6 +409,22 @@ def command_demo(args: argparse.Namespace) -> int:
     for name, paper, ours in paper_table(demo.summary):
         print(f"  {name:<32} {paper:>18} {ours:>10}")
     print(f"\ndone in {time.perf_counter() - start:.0f} s; histogram: {demo.folder / 'histogram.png'}")
+    return 0
+
+
+def command_policy(args: argparse.Namespace) -> int:
+    from firesim.features import FEATURE_NAMES
+    from firesim.policy_card import card, card_text, draw_card
+    from learner.policy import LinearPolicy
+
+    refuse_overwriting_inputs({"--png": args.png}, {"POLICY.yaml": [Path(args.policy_file)]})
+    info = card(LinearPolicy.load(args.policy_file, domain="firesim", known_features=FEATURE_NAMES))
+    if args.png:
+        draw_card(info, args.png)
+    if args.json:
+        print(strict_json(info))
+    else:
+        print(card_text(info) + (f"\ncard drawn to {args.png}" if args.png else ""))
     return 0
 
 

@@ -30,6 +30,19 @@ from firesim.world import World
 FEATURE_NAMES = ("fire", "size", "health", "closest_task", "closest_agent", "blurred_size", "blurred_health",
                  "constant", "threatened_value")
 
+# What one unit of each feature is, in words (a weight is seconds of bias per unit).
+FEATURE_MEANINGS = {
+    "fire": "1 if the building is burning",
+    "size": "footprint as a multiple of the world's mean footprint",
+    "health": "fuel left in the building, 0..1",
+    "closest_task": "exp(-gap / 10 m) to the nearest other task: 1 wall to wall, 0 far away",
+    "closest_agent": "exp(-travel time / 25 s) of the nearest responder: 1 there already, 0 far away",
+    "blurred_size": "building size around it (Gaussian, 15 m), 1 about a block's density",
+    "blurred_health": "intact building around it (Gaussian, 15 m), 1 about a block's density",
+    "constant": "1 for every task",
+    "threatened_value": "intact, unburning value around it (Gaussian, 15 m): what a fire here puts at risk",
+}
+
 GAP_SCALE = 10.0  # metres
 TRAVEL_SCALE = 25.0  # seconds
 BLUR_SIGMA = 15.0  # metres

@@ -18,6 +18,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from firesim import explain
 from firesim.simulation import Simulation
 from market import UNASSIGNED
 
@@ -63,16 +64,35 @@ def world_view(run: str, name: str | None = None) -> rrb.Spatial2DView:
                              background=rrb.Background(color=STREET))
 
 
+# The tick is written into each line ("t 123 ..."): the viewer's own tick column is too
+# narrow for it in a side panel and shows "#...".
+_LABEL_EVERY = 10  # ticks between updates of the bias shown on each building
+
+_LOG_COLUMNS = {"why": rrb.TextLogColumns(timeline_columns=[], text_log_columns=["body"]),
+                "events": rrb.TextLogColumns(timeline_columns=[], text_log_columns=["loglevel", "body"])}
+
+
+def reasoning_views(run: str) -> list:
+    """What the market thought, for one run: its choices in words, each task's bias, the weights."""
+    return [rrb.TextLogView(origin=f"{run}/market/why", name=f"{run}: why", columns=_LOG_COLUMNS["why"]),
+            rrb.TimeSeriesView(origin=f"{run}/market/bias", name=f"{run}: bias per task (s)"),
+            rrb.Horizontal(rrb.BarChartView(origin=f"{run}/policy/weights", name=f"{run}: weights"),
+                           rrb.TextDocumentView(origin=f"{run}/policy/card", name=f"{run}: policy"),
+                           name=f"{run}: policy")]
+
+
 def run_blueprint(run: str) -> rrb.Blueprint:
-    """One episode: the world beside its value curve and event log."""
+    """One episode: the world beside its curves, the event log and the market's reasoning (tabs)."""
     return rrb.Blueprint(
         rrb.Horizontal(
             world_view(run),
             rrb.Vertical(
-                rrb.TimeSeriesView(origin=f"{run}/metrics/value_remaining", name="value remaining"),
-                rrb.TimeSeriesView(origin=f"{run}/metrics/burning_buildings", name="burning buildings"),
-                rrb.TextLogView(origin=f"{run}/events", name="events"),
-                row_shares=[2, 1, 2],
+                rrb.Tabs(rrb.TimeSeriesView(origin=f"{run}/metrics/value_remaining", name="value remaining"),
+                         rrb.TimeSeriesView(origin=f"{run}/metrics/burning_buildings", name="burning buildings")),
+                rrb.Tabs(*reasoning_views(run)[:1],
+                         rrb.TextLogView(origin=f"{run}/events", name="events", columns=_LOG_COLUMNS["events"]),
+                         *reasoning_views(run)[1:]),
+                row_shares=[2, 3],
             ),
             column_shares=[3, 2],
         ),
@@ -99,10 +119,14 @@ class EpisodeRecorder:
     costs a fraction of one `log` call per entity and tick. Call `flush()` before closing.
     """
 
-    def __init__(self, stream: rr.RecordingStream, run: str, sim: Simulation, batch: int = 64) -> None:
+    def __init__(self, stream: rr.RecordingStream, run: str, sim: Simulation, batch: int = 128) -> None:
         self.stream, self.run, self.batch = stream, run, batch
         self.centroids = np.array([b.centroid for b in sim.world.buildings])
         self.n_agents, self._dt = sim.config.n_agents, sim.config.dt
+        self._ids = [b.id for b in sim.world.buildings]
+        self._cell_index, self._n_cells = sim.fire_grid.cell_index, sim.grid.n_cells
+        self._weighted = getattr(sim.policy, "weights", None) is not None
+        self._names = tuple(getattr(sim.policy, "feature_names", ()))
         self._agent_colours = _packed(AGENT_COLOURS[np.arange(self.n_agents) % len(AGENT_COLOURS)])
         self._building_state: np.ndarray | None = None
         self._fire: np.ndarray | None = None
@@ -125,6 +149,11 @@ class EpisodeRecorder:
         self._event_ticks: list[int] = []
         self._event_text: list[str] = []
         self._event_level: list[str] = []
+        self._bias: list[np.ndarray] = []
+        self._why_ticks: list[int] = []
+        self._why_text: list[str] = []
+        self._label_ticks: list[int] = []
+        self._labels: list[list[str]] = []
 
     def _log_static(self, sim: Simulation) -> None:
         log, run = self.stream.log, self.run
@@ -150,12 +179,31 @@ class EpisodeRecorder:
         log(f"{run}/metrics/value_remaining", rr.SeriesLines(names=f"{run}: value remaining", widths=2.0),
             static=True)
         log(f"{run}/metrics/burning_buildings", rr.SeriesLines(names=f"{run}: burning buildings"), static=True)
+        log(f"{run}/market/bias", rr.SeriesLines(names=[f"{run}: {i}" for i in self._ids], widths=1.0), static=True)
+        log(f"{run}/world/bias", rr.Points2D(self.centroids, radii=0.01, show_labels=False, draw_order=5.0),
+            static=True)
+        self._log_policy(sim.policy)
+
+    def _log_policy(self, policy) -> None:
+        """The policy's weights as a bar chart, and a card naming each bar (BarChart has no labels)."""
+        run, weights = self.run, getattr(policy, "weights", None)
+        if weights is None:
+            text = (f"**{policy.name}**: no bias. Every burning building is worth the same reward, so each "
+                    "responder goes where travel costs least (the nearest fire).")
+            self.stream.log(f"{run}/policy/weights", rr.BarChart([0.0]), static=True)
+        else:
+            rows = "\n".join(f"| {k} | {name} | {w:+.2f} |" for k, (name, w) in enumerate(
+                zip(policy.feature_names, weights, strict=True)))
+            text = (f"**{policy.name}**: bias = Σ weight × feature, in seconds of travel.\n\n"
+                    f"| bar | feature | weight (s per unit) |\n|---|---|---|\n{rows}")
+            self.stream.log(f"{run}/policy/weights", rr.BarChart(np.asarray(weights, dtype=float)), static=True)
+        self.stream.log(f"{run}/policy/card", rr.TextDocument(text, media_type="text/markdown"), static=True)
 
     def _gather(self, sim: Simulation) -> None:
         """Buffer this tick's state; unchanged building colours and fire cells are not kept again."""
         tick = sim.tick
         self._ticks.append(tick)
-        self._positions.append(sim.positions.copy())
+        self._positions.append(sim.positions)  # a fresh array every step, never changed in place
         assigned = np.flatnonzero(sim.targets != UNASSIGNED)
         self._origins.append(sim.positions[assigned])
         self._vectors.append(self.centroids[sim.targets[assigned]] - sim.positions[assigned])
@@ -167,15 +215,57 @@ class EpisodeRecorder:
             self._building_state = state
             self._building_ticks.append(tick)
             self._building_colours.append(_STATE_COLOURS[state[self._ring_building]])
-        classes = self._fire_classes(sim)
+        self._gather_bias(sim, tick)
+        classes = self._cell_classes(sim)
         if self._fire is None or not np.array_equal(classes, self._fire):
             self._fire = classes
             self._fire_ticks.append(tick)
-            self._fire_images.append(classes.tobytes())
+            self._fire_images.append(classes)
+
+    def _gather_bias(self, sim: Simulation, tick: int) -> None:
+        """Each task's bias this tick (NaN where a building is no task), and every 10 ticks the
+        bias and its top features as each building's hover label."""
+        series = np.full(len(self._ids), np.nan)
+        market, bias = sim.market, sim.bias
+        if market is not None and bias is not None:
+            series[market.tasks] = bias
+        self._bias.append(series)
+        if market is None or bias is None or tick % _LABEL_EVERY:
+            return
+        shares = explain.contributions(sim.policy, market)
+        self._label_ticks.append(tick)
+        self._labels.append(explain.bias_labels(self._ids, market.tasks, bias, shares, self._names))
+
+    def _gather_why(self, sim: Simulation, reassigned: np.ndarray) -> None:
+        """A line for each responder whose task changed: the chosen task's profit taken apart,
+        and the best task it passed over."""
+        market, bias = sim.market, sim.bias
+        if not len(reassigned):
+            return
+        if market is None or bias is None:  # the expert: no market steered this choice
+            for agent in reassigned:
+                target = sim.targets[agent]
+                name = self._ids[target] if target != UNASSIGNED else "idle"
+                self._why_ticks.append(sim.tick)
+                self._why_text.append(f"t {sim.tick}  a{agent} -> {name}: the expert's rollout plan (no market bias)")
+            return
+        shares = explain.contributions(sim.policy, market)
+        for agent in reassigned:
+            target = int(sim.targets[agent])
+            if target == UNASSIGNED:
+                line = f"a{agent} -> idle: no task it can reach"
+            else:
+                others = {int(b) for a, b in enumerate(sim.targets) if a != agent and b != UNASSIGNED}
+                chosen, passed = explain.explain(market, bias, shares, self._names, int(agent), target, others)
+                line = explain.why_line(int(agent), chosen, passed, self._ids, self._weighted)
+            self._why_ticks.append(sim.tick)
+            self._why_text.append(f"t {sim.tick}  {line}")
 
     def log_tick(self, sim: Simulation) -> None:
+        events = sim.events  # computed on demand: once per tick here
         self._gather(sim)
-        self._gather_events(sim)
+        self._gather_events(sim, events)
+        self._gather_why(sim, events.reassigned)
         if len(self._ticks) >= self.batch:
             self.flush()
 
@@ -202,24 +292,33 @@ class EpisodeRecorder:
             send(f"{run}/world/buildings", timeline(self._building_ticks),
                  rr.LineStrips2D.columns(colors=np.concatenate(self._building_colours)).partition(
                      [len(c) for c in self._building_colours]))
-        if self._fire_ticks:
+        if self._fire_ticks:  # whole images are made here, once a batch, from the building cells' classes
+            images = np.zeros((len(self._fire_images), self._n_cells), dtype=np.uint8)
+            images[:, self._cell_index] = np.array(self._fire_images)
             send(f"{run}/world/fire", timeline(self._fire_ticks),
-                 rr.SegmentationImage.columns(buffer=self._fire_images))
+                 rr.SegmentationImage.columns(buffer=[image.tobytes() for image in images]))
         if self._event_ticks:
             send(f"{run}/events", timeline(self._event_ticks),
                  rr.TextLog.columns(text=self._event_text, level=self._event_level))
+        send(f"{run}/market/bias", ticks,
+             rr.Scalars.columns(scalars=np.concatenate(self._bias)).partition([len(self._ids)] * len(self._bias)))
+        if self._label_ticks:
+            send(f"{run}/world/bias", timeline(self._label_ticks),
+                 rr.Points2D.columns(labels=[text for labels in self._labels for text in labels]).partition(
+                     [len(labels) for labels in self._labels]))
+        if self._why_ticks:
+            send(f"{run}/market/why", timeline(self._why_ticks), rr.TextLog.columns(text=self._why_text))
         self._reset_buffers()
 
-    def _fire_classes(self, sim: Simulation) -> np.ndarray:
-        fire_grid, state = sim.fire_grid, sim.fire_state
-        classes = np.zeros(sim.grid.n_cells, dtype=np.uint8)
+    def _cell_classes(self, sim: Simulation) -> np.ndarray:
+        """The fire image's class of every building cell: fuel left, or burning intensity."""
+        state = sim.fire_state
         fuel_class = 1 + np.minimum((state.fuel * _FUEL_LEVELS).astype(np.int64), _FUEL_LEVELS - 1)
         fire_class = 1 + _FUEL_LEVELS + np.minimum((state.intensity * _FIRE_LEVELS).astype(np.int64), _FIRE_LEVELS - 1)
-        classes[fire_grid.cell_index] = np.where(state.intensity > 0, fire_class, fuel_class)
-        return classes.reshape(sim.grid.shape)
+        return np.where(state.intensity > 0, fire_class, fuel_class).astype(np.uint8)
 
-    def _gather_events(self, sim: Simulation) -> None:
-        events, ids = sim.events, [b.id for b in sim.world.buildings]
+    def _gather_events(self, sim: Simulation, events) -> None:
+        ids = self._ids
         lines: list[tuple[str, str]] = []
         struck = set(events.aftershocks.tolist())
         lines += [(f"aftershock strikes {ids[b]}", "WARN") for b in events.aftershocks]
@@ -231,7 +330,7 @@ class EpisodeRecorder:
             lines.append((f"a{agent} -> {ids[target] if target != UNASSIGNED else 'idle'}", "DEBUG"))
         for text, level in lines:
             self._event_ticks.append(sim.tick)
-            self._event_text.append(text)
+            self._event_text.append(f"t {sim.tick}  {text}")
             self._event_level.append(level)
 
 
@@ -338,15 +437,17 @@ def record_training(stream: rr.RecordingStream, objective: np.ndarray, agreement
 
 
 def comparison_blueprint(runs: list[str]) -> rrb.Blueprint:
-    """The runs' worlds side by side above one plot where their value curves overlay."""
+    """The runs' worlds side by side above one plot where their value curves overlay, and tabs
+    with each run's reasoning (why, bias, weights), so the worlds keep their room."""
     return rrb.Blueprint(
         rrb.Vertical(
             rrb.Horizontal(*[world_view(run) for run in runs]),
             rrb.Horizontal(
-                rrb.TimeSeriesView(origin="/", contents=[f"{run}/metrics/value_remaining" for run in runs],
-                                   name="value remaining"),
-                rrb.TimeSeriesView(origin="/", contents=[f"{run}/metrics/burning_buildings" for run in runs],
-                                   name="burning buildings"),
+                rrb.Tabs(rrb.TimeSeriesView(origin="/", contents=[f"{run}/metrics/value_remaining" for run in runs],
+                                            name="value remaining"),
+                         rrb.TimeSeriesView(origin="/", contents=[f"{run}/metrics/burning_buildings" for run in runs],
+                                            name="burning buildings")),
+                rrb.Tabs(*[view for run in runs for view in reasoning_views(run)]),
             ),
             row_shares=[3, 1],
         ),

@@ -91,6 +91,8 @@ class Simulation:
         none = np.empty(0, dtype=np.int64)
         self._last = (np.zeros_like(self.burning), self.health, none, none)  # for the events of the last tick
         self.features: TaskFeatures | None = None
+        self.market: TaskMarket | None = None  # the last market the policy steered, and its bias
+        self.bias: np.ndarray | None = None
         self.timings = {"features": 0.0, "market": 0.0, "physics": 0.0, "fire": 0.0} if profile else None
 
     # ------------------------------------------------------------------ set-up
@@ -141,6 +143,7 @@ class Simulation:
         market = self.price()
         self.features = market.features
         bias = self.policy.bias(market.features)
+        self.market, self.bias = market, bias  # what this tick's choice was made on, for explanations
         if self.timings is not None:
             now = time.perf_counter()
             self.timings["features"] += now - clock

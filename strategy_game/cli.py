@@ -129,9 +129,12 @@ def command_run(args: argparse.Namespace) -> int:
     outcome = play_one(ours, theirs, advantages, np.random.default_rng(matchup_seed), params)
     name = args.policy if args.policy in ("expert", "best_tuned", "default") else Path(args.policy).stem
     if args.record:
+        from strategy_game.features import market_placements
         from strategy_game.recording import record_game
 
-        record_game(args.record, advantages, ours, theirs, outcome, (name, args.opponent))
+        steps = market_placements(player.weights, advantages, params.n_agents) if hasattr(player, "weights") \
+            else None
+        record_game(args.record, advantages, ours, theirs, outcome, (name, args.opponent), steps)
     result = {"opponent": args.opponent, "policy": name, "seed": args.seed,
               "advantages": [round(float(a), 4) for a in advantages],
               "ours": {"offense": ours[0].tolist(), "defense": ours[1].tolist()},

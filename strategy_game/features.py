@@ -9,6 +9,8 @@ between tasks and can steer the choice.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 FEATURE_NAMES = (
@@ -63,8 +65,32 @@ def placement_order(offense: np.ndarray, defense: np.ndarray, advantages: np.nda
 
 def market_allocation(weights: np.ndarray, advantages: np.ndarray, n_agents: int) -> tuple[np.ndarray, np.ndarray]:
     """The market steered by bias = features @ weights: agents auctioned one at a time."""
+    counts = np.zeros(2 * len(advantages), dtype=np.int64)
+    for step in market_placements(weights, advantages, n_agents):
+        counts[step.task] += 1
     p = len(advantages)
-    counts = np.zeros(2 * p, dtype=np.int64)
-    for _ in range(n_agents):
-        counts[int(np.argmax(task_features(advantages, counts, n_agents) @ weights))] += 1
     return counts[:p], counts[p:]
+
+
+@dataclass(frozen=True)
+class Placement:
+    task: int  # 0..P-1 offense in passage k, P..2P-1 defense in passage k - P
+    score: float
+    runner_up: int
+    runner_up_score: float
+
+
+def market_placements(weights: np.ndarray, advantages: np.ndarray, n_agents: int) -> list[Placement]:
+    """Each auction of the sequential market: the task it awarded, its score, and the runner-up's."""
+    counts = np.zeros(2 * len(advantages), dtype=np.int64)
+    steps = []
+    for _ in range(n_agents):
+        scores = task_features(advantages, counts, n_agents) @ weights
+        order = np.argsort(-scores, kind="stable")  # the first of equal scores wins, as argmax
+        steps.append(Placement(int(order[0]), float(scores[order[0]]), int(order[1]), float(scores[order[1]])))
+        counts[order[0]] += 1
+    return steps
+
+
+def task_name(task: int, passages: int) -> str:
+    return f"offense in passage {task}" if task < passages else f"defense in passage {task - passages}"

@@ -14,6 +14,7 @@ import pymunk
 import rerun as rr
 import rerun.blueprint as rrb
 
+from strategy_game.features import Placement, task_name
 from strategy_game.rules import GameOutcome
 
 LANE_LENGTH, LANE_GAP, SPEED = 100.0, 20.0, 10.0  # metres, metres, metres per second
@@ -24,13 +25,14 @@ def blueprint() -> rrb.Blueprint:
     return rrb.Blueprint(rrb.Horizontal(
         rrb.Spatial2DView(origin="game/field", name="passages"),
         rrb.Vertical(rrb.TimeSeriesView(origin="game/score", name="points (and our score, the difference)"),
-                     rrb.TextLogView(origin="game/events", name="events")),
+                     rrb.Tabs(rrb.TextLogView(origin="game/market/why", name="placements: why"),
+                              rrb.TextLogView(origin="game/events", name="events"))),
         column_shares=[3, 2]), rrb.TimePanel(state="collapsed", timeline="tick", play_state="following"),
         collapse_panels=True)
 
 
 def record_game(path: Path, advantages: np.ndarray, ours: tuple, theirs: tuple, outcome: GameOutcome,
-                names: tuple[str, str]) -> int:
+                names: tuple[str, str], placements: list[Placement] | None = None) -> int:
     """Play one game out in physics, replaying the matchups `outcome` resolved (rules.play_one),
     and write it to `path`; returns the score the physics counted (the outcome's)."""
     stream = rr.RecordingStream("strategy_game", make_default=False, make_thread_default=False)
@@ -58,6 +60,7 @@ def record_game(path: Path, advantages: np.ndarray, ours: tuple, theirs: tuple, 
                     body.position = (x, lanes[k] + (i - count / 2) * 0.8)
                     space.add(body)
                     agents.append([body, team, k, role])
+    log_placements(stream, placements, p, names[0])
     stream.log("game/events", rr.TextLog(f"{names[0]}: offense {list(map(int, ours[0]))}, defense "
                                          f"{list(map(int, ours[1]))}; {names[1]}: offense {list(map(int, theirs[0]))}, "
                                          f"defense {list(map(int, theirs[1]))}"), static=True)
@@ -103,6 +106,20 @@ def record_game(path: Path, advantages: np.ndarray, ours: tuple, theirs: tuple, 
     stream.flush()
     stream.disconnect()
     return points[0] - points[1]
+
+
+def log_placements(stream: rr.RecordingStream, placements: list[Placement] | None, passages: int,
+                   name: str) -> None:
+    """The market's placements in order: the task each agent went to, its score, the runner-up's."""
+    stream.set_time("tick", sequence=0)
+    if placements is None:
+        stream.log("game/market/why", rr.TextLog(f"{name} does not place by market (a fixed or best-response "
+                                                 "strategy): no auction to explain"))
+        return
+    for k, step in enumerate(placements):
+        stream.log("game/market/why", rr.TextLog(
+            f"agent {k + 1}: {task_name(step.task, passages)} (score {step.score:+.2f}) over "
+            f"{task_name(step.runner_up, passages)} ({step.runner_up_score:+.2f})"))
 
 
 def guards_ahead(agents: list, body, team: int, k: int) -> bool:
