@@ -119,7 +119,7 @@ class EpisodeRecorder:
     costs a fraction of one `log` call per entity and tick. Call `flush()` before closing.
     """
 
-    def __init__(self, stream: rr.RecordingStream, run: str, sim: Simulation, batch: int = 128) -> None:
+    def __init__(self, stream: rr.RecordingStream, run: str, sim: Simulation, batch: int = 256) -> None:
         self.stream, self.run, self.batch = stream, run, batch
         self.centroids = np.array([b.centroid for b in sim.world.buildings])
         self.n_agents, self._dt = sim.config.n_agents, sim.config.dt
@@ -137,9 +137,7 @@ class EpisodeRecorder:
     def _reset_buffers(self) -> None:
         self._ticks: list[int] = []
         self._positions: list[np.ndarray] = []
-        self._origins: list[np.ndarray] = []
-        self._vectors: list[np.ndarray] = []
-        self._arrow_colours: list[np.ndarray] = []
+        self._targets: list[np.ndarray] = []
         self._value: list[float] = []
         self._burning: list[float] = []
         self._building_ticks: list[int] = []
@@ -204,10 +202,7 @@ class EpisodeRecorder:
         tick = sim.tick
         self._ticks.append(tick)
         self._positions.append(sim.positions)  # a fresh array every step, never changed in place
-        assigned = np.flatnonzero(sim.targets != UNASSIGNED)
-        self._origins.append(sim.positions[assigned])
-        self._vectors.append(self.centroids[sim.targets[assigned]] - sim.positions[assigned])
-        self._arrow_colours.append(self._agent_colours[assigned])
+        self._targets.append(sim.targets.copy())  # arrows to them are made in flush, for the batch at once
         self._value.append(sim.value_remaining)
         self._burning.append(float(sim.burning.sum()))
         state = np.where(sim.burning, 2, np.where(sim.health > 0, 0, 1))
@@ -280,12 +275,16 @@ class EpisodeRecorder:
                     rr.TimeColumn("sim_time", duration=np.asarray(ticks, dtype=float) * self._dt)]
 
         ticks = timeline(self._ticks)
-        positions = rr.Points2D.columns(positions=np.concatenate(self._positions))
-        send(f"{run}/world/agents", ticks, positions.partition([self.n_agents] * len(self._ticks)))
-        lengths = [len(o) for o in self._origins]
+        positions = np.concatenate(self._positions)
+        send(f"{run}/world/agents", ticks,
+             rr.Points2D.columns(positions=positions).partition([self.n_agents] * len(self._ticks)))
+        targets = np.concatenate(self._targets)
+        assigned = targets != UNASSIGNED
+        colours = np.tile(self._agent_colours, len(self._ticks))
         send(f"{run}/world/assignments", ticks,
-             rr.Arrows2D.columns(origins=np.concatenate(self._origins), vectors=np.concatenate(self._vectors),
-                                 colors=np.concatenate(self._arrow_colours)).partition(lengths))
+             rr.Arrows2D.columns(origins=positions[assigned], vectors=self.centroids[targets[assigned]] -
+                                 positions[assigned], colors=colours[assigned]).partition(
+                 assigned.reshape(len(self._ticks), -1).sum(axis=1)))
         send(f"{run}/metrics/value_remaining", ticks, rr.Scalars.columns(scalars=self._value))
         send(f"{run}/metrics/burning_buildings", ticks, rr.Scalars.columns(scalars=self._burning))
         if self._building_ticks:
