@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+from rerun.blueprint.encodings import TimelineColumn
 
 from firesim import explain
 from firesim.simulation import Simulation
@@ -67,14 +68,18 @@ def world_view(run: str, name: str | None = None) -> rrb.Spatial2DView:
 # The tick is written into each line ("t 123 ..."): the viewer's own tick column is too
 # narrow for it in a side panel and shows "#...".
 _LABEL_EVERY = 10  # ticks between updates of the bias shown on each building
+_RECENT_WHY = 6  # explanations shown, newest first, in the "why now" document
+_IMAGES_PER_CHUNK = 128  # fire images per chunk: the viewer loads a large chunk late
 
-_LOG_COLUMNS = {"why": rrb.TextLogColumns(timeline_columns=[], text_log_columns=["body"]),
-                "events": rrb.TextLogColumns(timeline_columns=[], text_log_columns=["loglevel", "body"])}
+_HIDDEN_TIMES = [TimelineColumn("tick", visible=False), TimelineColumn("sim_time", visible=False)]
+_LOG_COLUMNS = {"why": rrb.TextLogColumns(timeline_columns=_HIDDEN_TIMES, text_log_columns=["body"]),
+                "events": rrb.TextLogColumns(timeline_columns=_HIDDEN_TIMES, text_log_columns=["loglevel", "body"])}
 
 
 def reasoning_views(run: str) -> list:
     """What the market thought, for one run: its choices in words, each task's bias, the weights."""
-    return [rrb.TextLogView(origin=f"{run}/market/why", name=f"{run}: why", columns=_LOG_COLUMNS["why"]),
+    return [rrb.TextDocumentView(origin=f"{run}/market/latest", name=f"{run}: why now"),
+            rrb.TextLogView(origin=f"{run}/market/why", name=f"{run}: why (log)", columns=_LOG_COLUMNS["why"]),
             rrb.TimeSeriesView(origin=f"{run}/market/bias", name=f"{run}: bias per task (s)"),
             rrb.Horizontal(rrb.BarChartView(origin=f"{run}/policy/weights", name=f"{run}: weights"),
                            rrb.TextDocumentView(origin=f"{run}/policy/card", name=f"{run}: policy"),
@@ -119,11 +124,12 @@ class EpisodeRecorder:
     costs a fraction of one `log` call per entity and tick. Call `flush()` before closing.
     """
 
-    def __init__(self, stream: rr.RecordingStream, run: str, sim: Simulation, batch: int = 256) -> None:
+    def __init__(self, stream: rr.RecordingStream, run: str, sim: Simulation, batch: int = 128) -> None:
         self.stream, self.run, self.batch = stream, run, batch
         self.centroids = np.array([b.centroid for b in sim.world.buildings])
         self.n_agents, self._dt = sim.config.n_agents, sim.config.dt
         self._ids = [b.id for b in sim.world.buildings]
+        self._recent: list[str] = []  # the last explanations, newest first in the document view
         self._cell_index, self._n_cells = sim.fire_grid.cell_index, sim.grid.n_cells
         self._weighted = getattr(sim.policy, "weights", None) is not None
         self._names = tuple(getattr(sim.policy, "feature_names", ()))
@@ -152,6 +158,8 @@ class EpisodeRecorder:
         self._why_text: list[str] = []
         self._label_ticks: list[int] = []
         self._labels: list[list[str]] = []
+        self._doc_ticks: list[int] = []
+        self._docs: list[str] = []
 
     def _log_static(self, sim: Simulation) -> None:
         log, run = self.stream.log, self.run
@@ -242,7 +250,7 @@ class EpisodeRecorder:
                 target = sim.targets[agent]
                 name = self._ids[target] if target != UNASSIGNED else "idle"
                 self._why_ticks.append(sim.tick)
-                self._why_text.append(f"t {sim.tick}  a{agent} -> {name}: the expert's rollout plan (no market bias)")
+                self._why_text.append(f"t{sim.tick} a{agent} -> {name}: the expert's rollout plan (no market bias)")
             return
         shares = explain.contributions(sim.policy, market)
         for agent in reassigned:
@@ -254,7 +262,10 @@ class EpisodeRecorder:
                 chosen, passed = explain.explain(market, bias, shares, self._names, int(agent), target, others)
                 line = explain.why_line(int(agent), chosen, passed, self._ids, self._weighted)
             self._why_ticks.append(sim.tick)
-            self._why_text.append(f"t {sim.tick}  {line}")
+            self._why_text.append(f"t{sim.tick} {line}")
+        self._recent = (self._recent + self._why_text[-len(reassigned):])[-_RECENT_WHY:]
+        self._doc_ticks.append(sim.tick)
+        self._docs.append("\n".join(f"- {text}" for text in reversed(self._recent)))
 
     def log_tick(self, sim: Simulation) -> None:
         events = sim.events  # computed on demand: once per tick here
@@ -294,8 +305,10 @@ class EpisodeRecorder:
         if self._fire_ticks:  # whole images are made here, once a batch, from the building cells' classes
             images = np.zeros((len(self._fire_images), self._n_cells), dtype=np.uint8)
             images[:, self._cell_index] = np.array(self._fire_images)
-            send(f"{run}/world/fire", timeline(self._fire_ticks),
-                 rr.SegmentationImage.columns(buffer=[image.tobytes() for image in images]))
+            for start in range(0, len(images), _IMAGES_PER_CHUNK):  # small chunks load fast in the viewer
+                part = slice(start, start + _IMAGES_PER_CHUNK)
+                send(f"{run}/world/fire", timeline(self._fire_ticks[part]),
+                     rr.SegmentationImage.columns(buffer=[image.tobytes() for image in images[part]]))
         if self._event_ticks:
             send(f"{run}/events", timeline(self._event_ticks),
                  rr.TextLog.columns(text=self._event_text, level=self._event_level))
@@ -307,6 +320,9 @@ class EpisodeRecorder:
                      [len(labels) for labels in self._labels]))
         if self._why_ticks:
             send(f"{run}/market/why", timeline(self._why_ticks), rr.TextLog.columns(text=self._why_text))
+        if self._doc_ticks:
+            send(f"{run}/market/latest", timeline(self._doc_ticks),
+                 rr.TextDocument.columns(text=self._docs, media_type=["text/markdown"] * len(self._docs)))
         self._reset_buffers()
 
     def _cell_classes(self, sim: Simulation) -> np.ndarray:
@@ -329,7 +345,7 @@ class EpisodeRecorder:
             lines.append((f"a{agent} -> {ids[target] if target != UNASSIGNED else 'idle'}", "DEBUG"))
         for text, level in lines:
             self._event_ticks.append(sim.tick)
-            self._event_text.append(f"t {sim.tick}  {text}")
+            self._event_text.append(f"t{sim.tick} {text}")
             self._event_level.append(level)
 
 

@@ -12,7 +12,7 @@ from learner.policy import LinearPolicy
 from strategy_game.demos import GameDemonstration
 from strategy_game.evaluation import ExpertPlayer
 from strategy_game.expert import BestResponse
-from strategy_game.features import FEATURE_NAMES, placement_order
+from strategy_game.features import FEATURE_NAMES, market_placements, placement_order
 from strategy_game.learning import LearnedPlayer, train
 from strategy_game.opponents import resolve_opponent
 from strategy_game.recording import record_game
@@ -58,4 +58,4 @@ def record_telling_game(policy_path: Path, recording: Path, seed: int, params: G
     advantages = max(draw_advantages(rng, 20, params), key=expected)  # a telling game: where defense pays
     ours, theirs = player.allocate(advantages, params.n_agents), opponent.allocate(advantages, params.n_agents, rng)
     record_game(recording, advantages, ours, theirs, play_one(ours, theirs, advantages, rng, params),
-                ("learned", "blitz"))
+                ("learned", "blitz"), market_placements(player.weights, advantages, params.n_agents))

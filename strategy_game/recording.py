@@ -13,6 +13,7 @@ import numpy as np
 import pymunk
 import rerun as rr
 import rerun.blueprint as rrb
+from rerun.blueprint.encodings import TimelineColumn
 
 from strategy_game.features import Placement, task_name
 from strategy_game.rules import GameOutcome
@@ -21,12 +22,16 @@ LANE_LENGTH, LANE_GAP, SPEED = 100.0, 20.0, 10.0  # metres, metres, metres per s
 OURS, THEIRS = (66, 165, 245), (239, 83, 80)
 
 
+# The text alone: the viewer's tick and entity-path columns are too narrow in a side panel.
+_BODY_ONLY = rrb.TextLogColumns(timeline_columns=[TimelineColumn("tick", visible=False)], text_log_columns=["body"])
+
+
 def blueprint() -> rrb.Blueprint:
     return rrb.Blueprint(rrb.Horizontal(
         rrb.Spatial2DView(origin="game/field", name="passages"),
         rrb.Vertical(rrb.TimeSeriesView(origin="game/score", name="points (and our score, the difference)"),
-                     rrb.Tabs(rrb.TextLogView(origin="game/market/why", name="placements: why"),
-                              rrb.TextLogView(origin="game/events", name="events"))),
+                     rrb.Tabs(rrb.TextLogView(origin="game/market/why", name="placements: why", columns=_BODY_ONLY),
+                              rrb.TextLogView(origin="game/events", name="events", columns=_BODY_ONLY))),
         column_shares=[3, 2]), rrb.TimePanel(state="collapsed", timeline="tick", play_state="following"),
         collapse_panels=True)
 

@@ -1,20 +1,21 @@
 #!/usr/bin/env bash
 # Record and render every picture of the README, headless (needs Debian's mesa-vulkan-drivers).
 #   bash tools/pictures.sh [OUT_DIR]      (default docs/)
-# RUST_LOG=error keeps the viewer's notifications (software rasterizer, wgpu adapter) out of the
-# pictures; a 1600x900 window renders at 3200x1800.
+# tools/screenshot.py keeps the viewer's notifications out and waits out its loading; a
+# 1600x900 window renders at 3200x1800.
 set -euo pipefail
 out=${1:-docs}
+mkdir -p "$out"
 work=$(mktemp -d)
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$work/xdg}
 mkdir -p "$XDG_RUNTIME_DIR" && chmod 700 "$XDG_RUNTIME_DIR"
 shot() {  # shot FILE.rrd OUT.png [WIDTHxHEIGHT]
-  RUST_LOG=error rerun --headless "$1" --window-size "${3:-1600x900}" --screenshot-to "$2" >/dev/null 2>&1
+  python "$(dirname "$0")/screenshot.py" "$@"
 }
 firesim train --out "$work/learned.yaml" --quiet >/dev/null
 firesim run --seed 0 --ticks 160 --record "$work/episode.rrd" --quiet >/dev/null
 shot "$work/episode.rrd" "$out/episode.png"
-firesim run --seed 8 --ticks 200 --policy "$work/learned.yaml" --record "$work/why.rrd" --quiet >/dev/null
+firesim run --seed 8 --ticks 98 --policy "$work/learned.yaml" --record "$work/why.rrd" --quiet >/dev/null
 shot "$work/why.rrd" "$out/why.png" 1700x900
 python tools/side_by_side.py "$work/learned.yaml" "$work/side.rrd" 8 200 >/dev/null
 shot "$work/side.rrd" "$out/side_by_side.png"
@@ -28,4 +29,5 @@ shot "$work/demo/firesim_demo.rrd" "$out/demo_trial.png"
 cp "$work/demo/firesim_demo/histogram.png" "$out/histogram.png"
 strategy-game demo --out "$work/game" >/dev/null
 shot "$work/game/strategy_game_demo.rrd" "$out/game.png"
+firesim policy "$work/learned.yaml" --png "$out/policy_card.png" >/dev/null
 echo "pictures in $out/"
