@@ -145,3 +145,31 @@ def test_files_follow_the_umask(tmp_path):
     finally:
         os.umask(old)
     assert all((p.stat().st_mode & 0o777) == 0o644 for p in (tmp_path / "cmp").iterdir())
+
+
+def test_a_batch_on_dask_survives_a_killed_worker_with_every_trial_once(tmp_path):
+    import logging
+    import signal
+
+    distributed = pytest.importorskip("dask.distributed")
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                       silence_logs=logging.ERROR)
+    client = distributed.Client(cluster)
+    try:
+        pids = list(client.run(os.getpid).values())
+        spec = FireTrialSpec("default", "default", ticks=120)
+        finished = []
+
+        def on_row(count):
+            finished.append(count)
+            if len(finished) == 2:  # the first rows are in: a worker dies, as a machine can
+                os.kill(pids[0], signal.SIGKILL)
+
+        compare(spec, 24, 11, tmp_path / "cluster", executor="dask", scheduler=cluster.scheduler_address,
+                on_row=on_row)
+    finally:
+        client.close()
+        cluster.close()
+    compare(spec, 24, 11, tmp_path / "local", workers=1)
+    assert rows_of(tmp_path / "cluster") == rows_of(tmp_path / "local")
+    assert len(rows_of(tmp_path / "cluster")) == 24
