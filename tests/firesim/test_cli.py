@@ -70,10 +70,23 @@ def test_train_writes_a_policy_that_run_uses(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["policy"] == "learned"
 
 
+def timeline_values(path, entity_suffix, timeline):
+    from rerun.chunk import RrdReader
+
+    values = set()
+    for chunk in RrdReader(str(path)).stream():
+        if str(chunk.entity_path).endswith(entity_suffix) and not chunk.is_static:
+            batch = chunk.to_record_batch()
+            if timeline in batch.schema.names:
+                values.update(v for v in batch.column(timeline).to_pylist() if v is not None)
+    return values
+
+
 def test_train_records_its_curves(tmp_path, capsys):
     rrd = tmp_path / "training.rrd"
     assert main(["train", "--out", str(tmp_path / "p.yaml"), "--iterations", "50", "--record", str(rrd)]) == 0
-    assert rrd.exists() and rrd.stat().st_size > 500
+    for name in ("training/objective", "training/agreement"):
+        assert timeline_values(rrd, name, "iteration") == set(range(1, 51))  # one point per iteration
 
 
 def test_expert_policy_runs(capsys):
@@ -85,7 +98,10 @@ def test_demos_expert_then_show(tmp_path, capsys):
     demos, rrd = tmp_path / "expert.yaml", tmp_path / "demos.rrd"
     assert main(["demos", "expert", "--count", "2", "--seed", "4", "--out", str(demos), "--ticks", "200"]) == 0
     assert main(["demos", "show", str(demos), "--record", str(rrd)]) == 0
-    assert rrd.exists()
+    from firesim.demos import load_demos
+
+    assert len(load_demos(demos).demonstrations) == 2
+    assert timeline_values(rrd, "demos/world/buildings", "scene") == {0, 1}  # one step per demonstration
 
 
 @pytest.mark.parametrize("name", ["firedemos_empty.yaml", "firedemos_truncated.yaml", "firedemos_wrong_domain.yaml"])
@@ -110,6 +126,8 @@ def test_compare_json_summary_and_recorded_trial(tmp_path, capsys):
     summary = json.loads(capsys.readouterr().out)
     assert summary["trials"] == 2 and summary["policy"] == "expert" and summary["baseline"] == "default"
     assert (out / "trial_000.rrd").exists() and not (out / "trial_001.rrd").exists()
+    for run in ("expert", "default"):  # both runs of the trial, side by side in one recording, every tick
+        assert len(timeline_values(out / "trial_000.rrd", f"{run}/world/agents", "tick")) == 41
 
 
 @pytest.mark.parametrize("argv", [["compare", "--policy", "default", "--trials", "0", "--out", "x"],
