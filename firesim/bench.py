@@ -43,7 +43,7 @@ def tick_parts(ticks: int = 500, seeds: range = range(4)) -> dict[str, float]:
     return {f"{part}_us": 1e6 * seconds / n for part, seconds in totals.items()}
 
 
-def recording_cost(ticks: int = 500, seeds: range = range(3), policy: str = "default") -> float:
+def recording_cost(ticks: int = 500, seeds: range = range(5), policy: str = "default") -> float:
     """Microseconds per tick the simulation's thread spends recording an episode to an .rrd
     file (gathering, explanations, sending columns, closing), the median over `seeds`."""
     from firesim import recording
@@ -51,9 +51,13 @@ def recording_cost(ticks: int = 500, seeds: range = range(3), policy: str = "def
 
     costs = []
     with tempfile.TemporaryDirectory() as folder:
-        warm = make_simulation(0, SimConfig())  # the first recording of a process pays rerun's imports
-        recording.close(stream := recording.open_recording(Path(folder) / "warm.rrd", recording.run_blueprint("run")),
-                        recording.EpisodeRecorder(stream, "run", warm))
+        warm = make_simulation(0, SimConfig(), policy=resolve_policy(policy))  # the first recording of a process
+        stream = recording.open_recording(Path(folder) / "warm.rrd", recording.run_blueprint("run"))  # pays imports
+        recorder = recording.EpisodeRecorder(stream, "run", warm)
+        for _ in range(40):
+            warm.step()
+            recorder.log_tick(warm)
+        recording.close(stream, recorder)
         for seed in seeds:
             sim = make_simulation(seed, SimConfig(), policy=resolve_policy(policy))
             stream = recording.open_recording(Path(folder) / f"bench{seed}.rrd", recording.run_blueprint("run"))

@@ -308,7 +308,7 @@ class EpisodeRecorder:
             for start in range(0, len(images), _IMAGES_PER_CHUNK):  # small chunks load fast in the viewer
                 part = slice(start, start + _IMAGES_PER_CHUNK)
                 send(f"{run}/world/fire", timeline(self._fire_ticks[part]),
-                     rr.SegmentationImage.columns(buffer=[image.tobytes() for image in images[part]]))
+                     rr.SegmentationImage.columns(buffer=images[part]))  # one row (blob) per image
         if self._event_ticks:
             send(f"{run}/events", timeline(self._event_ticks),
                  rr.TextLog.columns(text=self._event_text, level=self._event_level))
@@ -326,11 +326,13 @@ class EpisodeRecorder:
         self._reset_buffers()
 
     def _cell_classes(self, sim: Simulation) -> np.ndarray:
-        """The fire image's class of every building cell: fuel left, or burning intensity."""
+        """The fire image's class of every building cell: 1..10 by fuel left, 11..20 by burning intensity."""
         state = sim.fire_state
-        fuel_class = 1 + np.minimum((state.fuel * _FUEL_LEVELS).astype(np.int64), _FUEL_LEVELS - 1)
-        fire_class = 1 + _FUEL_LEVELS + np.minimum((state.intensity * _FIRE_LEVELS).astype(np.int64), _FIRE_LEVELS - 1)
-        return np.where(state.intensity > 0, fire_class, fuel_class).astype(np.uint8)
+        burning = state.intensity > 0
+        level = np.where(burning, state.intensity, state.fuel) * _FUEL_LEVELS  # the two scales have 10 levels
+        classes = np.minimum(level.astype(np.uint8), _FUEL_LEVELS - 1)
+        classes += np.where(burning, np.uint8(1 + _FUEL_LEVELS), np.uint8(1))
+        return classes
 
     def _gather_events(self, sim: Simulation, events) -> None:
         ids = self._ids
