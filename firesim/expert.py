@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from firesim import fire as firemodel
 from firesim.simulation import Simulation
 from market import UNASSIGNED, sequential_auction
 
@@ -181,7 +182,7 @@ class Expert:
         cells_in_play = np.flatnonzero(self._in_play(sim)[fire_grid.building_of_cell])
         fuel = np.repeat(sim.fire_state.fuel[None, cells_in_play], n_candidates, axis=0)
         intensity = np.repeat(sim.fire_state.intensity[None, cells_in_play], n_candidates, axis=0)
-        kernel_t = fire_grid.kernel[cells_in_play][:, cells_in_play].T.tocsr()
+        kernel = fire_grid.kernel[cells_in_play][:, cells_in_play]  # the environment's own, restricted
         building_of_cell = fire_grid.building_of_cell[cells_in_play]
         n_buildings = fire_grid.n_buildings
         offsets = (np.arange(n_candidates) * n_buildings)[:, None]
@@ -205,17 +206,8 @@ class Expert:
             crews = np.zeros(n_candidates * n_buildings)
             np.add.at(crews, (offsets + np.maximum(targets, 0))[working], 1.0)
             suppression = crews.reshape(n_candidates, n_buildings)[:, building_of_cell] * params.suppression
-            heat = intensity @ kernel_t  # (C, n): heat_i = sum_j K_ij I_j for every candidate
-            grown = np.minimum(intensity + params.growth * dt, 1.0) - suppression * dt
-            new_intensity = np.where(burning, grown, 0.0)
-            fuel = fuel - params.burn_rate * intensity * dt
-            spent = fuel <= 0.0
-            fuel[spent] = 0.0
-            new_intensity[spent | (new_intensity < 0.0)] = 0.0
             draws = np.repeat(self._rng.random((samples, cells_in_play.size)), n_candidates // samples, axis=0)
-            ignites = ~burning & (fuel > 0.0) & (draws < -np.expm1(-params.ignition * heat * dt))
-            new_intensity[ignites] = params.ignition_intensity
-            intensity = new_intensity
+            fuel, intensity = firemodel.advance(fuel, intensity, kernel, params, draws, suppression, dt)
             eta -= dt
         health = np.zeros((n_candidates, n_buildings))
         np.add.at(health, (rows, building_of_cell[None, :]), fuel)

@@ -97,10 +97,27 @@ def initial_state(fire_grid: FireGrid, burning_buildings: np.ndarray, params: Fi
 
 def fire_step(state: FireState, fire_grid: FireGrid, params: FireParams, rng: np.random.Generator,
               suppression: np.ndarray | None = None, dt: float = 1.0) -> FireState:
-    """Advance the fire by dt seconds. suppression: (n_cells,) intensity per second removed."""
-    intensity, fuel = state.intensity, state.fuel
+    """Advance one episode's fire by dt seconds. suppression: (n_cells,) intensity per second removed.
+
+    One draw per cell every tick, whatever burns, keeps paired runs aligned.
+    """
+    draws = rng.random(fire_grid.n_cells)
+    fuel, intensity = advance(state.fuel, state.intensity, fire_grid.kernel, params, draws, suppression, dt)
+    return FireState(fuel, intensity)
+
+
+def advance(fuel: np.ndarray, intensity: np.ndarray, kernel, params: FireParams, draws: np.ndarray,
+            suppression: np.ndarray | None = None, dt: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """The fire's update on arrays, from the previous state at once: (n,) cells of one episode, or
+    (batch, n) for many futures or episodes in lockstep (the expert's rollouts). kernel: (n, n)
+    sparse heat weights; draws: uniform numbers of the ignition test, the shape of `fuel`.
+
+    Each row of a batch is computed exactly as that row alone would be (the sparse product
+    accumulates every column in the same order), so a rollout and the environment agree draw
+    for draw.
+    """
     burning = intensity > 0.0
-    heat = fire_grid.kernel @ intensity
+    heat = kernel @ intensity if intensity.ndim == 1 else (kernel @ intensity.T).T
     grown = np.minimum(intensity + params.growth * dt, 1.0)
     if suppression is not None:
         grown -= suppression * dt
@@ -109,11 +126,10 @@ def fire_step(state: FireState, fire_grid: FireGrid, params: FireParams, rng: np
     spent = new_fuel <= 0.0
     new_fuel[spent] = 0.0
     new_intensity[spent | (new_intensity < 0.0)] = 0.0
-    draws = rng.random(fire_grid.n_cells)  # one draw per cell every tick keeps paired runs aligned
     hazard = params.ignition * heat * dt
     ignites = ~burning & (fuel > 0.0) & (draws < -np.expm1(-hazard))
     new_intensity[ignites] = params.ignition_intensity
-    return FireState(new_fuel, new_intensity)
+    return new_fuel, new_intensity
 
 
 def aftershocks(state: FireState, fire_grid: FireGrid, params: FireParams, rng: np.random.Generator,

@@ -145,3 +145,45 @@ def test_health_is_mean_fuel(two_houses_world):
     fuel[fg.building_of_cell == 1] = 0.5
     health = firemodel.building_health(replace(state, fuel=fuel), fg)
     np.testing.assert_allclose(health, [1.0, 0.5])
+
+
+def test_a_batch_of_fires_steps_row_for_row_as_each_alone_draw_for_draw():
+    from firesim.fire import advance
+    from firesim.simulation import SimConfig, make_simulation
+
+    sim = make_simulation(1, SimConfig())  # one world, four fire streams
+    fire_grid, params = sim.fire_grid, sim.config.fire
+    rngs = [np.random.default_rng(seed) for seed in (10, 11, 12, 13)]
+    batch_rngs = [np.random.default_rng(seed) for seed in (10, 11, 12, 13)]
+    single = [sim.fire_state for _ in rngs]
+    fuel = np.stack([s.fuel for s in single])
+    intensity = np.stack([s.intensity for s in single])
+    suppression = np.zeros(fire_grid.n_cells)
+    suppression[fire_grid.building_of_cell == 0] = params.suppression  # a crew at building 0
+    for _ in range(120):
+        single = [firemodel.fire_step(s, fire_grid, params, r, suppression) for s, r in zip(single, rngs, strict=True)]
+        draws = np.stack([r.random(fire_grid.n_cells) for r in batch_rngs])
+        fuel, intensity = advance(fuel, intensity, fire_grid.kernel, params, draws, suppression)
+    for row, state in enumerate(single):
+        np.testing.assert_array_equal(fuel[row], state.fuel)  # bit for bit, not approximately
+        np.testing.assert_array_equal(intensity[row], state.intensity)
+    assert (intensity > 0).any()  # the fires were alive: the comparison meant something
+
+
+def test_the_experts_rollout_uses_the_environments_fire_step(monkeypatch):
+    import firesim.fire as firemodel
+    from firesim.expert import Expert
+    from firesim.simulation import SimConfig, make_simulation
+
+    calls = []
+    real = firemodel.advance
+
+    def spy(*args, **kwargs):
+        calls.append(args[1].shape)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(firemodel, "advance", spy)
+    sim = make_simulation(4, SimConfig(), policy=Expert())
+    for _ in range(3):
+        sim.step()
+    assert any(len(shape) == 2 for shape in calls)  # batched futures went through the same function
