@@ -1,8 +1,11 @@
-"""Reading user files safely: YAML through the safe loader, and one-line errors.
+"""Reading user files safely, and writing results strictly.
 
-Every file a user gives is validated on load. A problem raises `InputError` with a message
-that names the file, the field and what was expected; the command line turns it into one
-line on stderr and exit status 2.
+Every file a user gives is read through one strict path (a regular file of bounded size;
+YAML by a safe loader that refuses aliases, duplicate keys and deep nesting; JSON likewise)
+and validated field by field (`Fields`). A problem raises `InputError` with a message that
+names the file, the field and what was expected; the command line turns it into one line on
+stderr and exit status 2. Results are written whole or not at all (`atomic_write_text`) and
+as strict JSON (`strict_json`: never NaN or infinity).
 """
 
 from __future__ import annotations
