@@ -87,7 +87,7 @@ def why_line(agent: int, chosen: ProfitParts, passed: ProfitParts | None, ids: l
     if passed is None:
         return text + "; no other task open to it"
     reason = f"; passed over {describe(passed, ids, weighted, first=False)}"
-    if passed.travel < chosen.travel:
+    if chosen.travel - passed.travel >= 0.5:  # "0 s nearer" says nothing
         reason += f" ({chosen.travel - passed.travel:.0f} s nearer)"
     return text + reason
 

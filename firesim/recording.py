@@ -11,6 +11,7 @@ that north is up in the viewer, whose 2D views draw y down.
 
 from __future__ import annotations
 
+import functools
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -41,6 +42,12 @@ _STATE_COLOURS = _packed(np.array([_INTACT, _BURNT, _BURNING]))  # indexed by 0 
 
 # Classes of the fire image: 0 street; 1..10 building cell by fuel left; 11..20 burning, by intensity.
 _FUEL_LEVELS, _FIRE_LEVELS = 10, 10
+
+
+@functools.cache
+def _fire_context() -> rr.AnnotationContext:
+    """The fire image's palette, built once a process (it costs a millisecond and never changes)."""
+    return rr.AnnotationContext(_fire_palette())
 
 
 def _fire_palette() -> list[rr.AnnotationInfo]:
@@ -124,13 +131,14 @@ class EpisodeRecorder:
     costs a fraction of one `log` call per entity and tick. Call `flush()` before closing.
     """
 
-    def __init__(self, stream: rr.RecordingStream, run: str, sim: Simulation, batch: int = 128) -> None:
+    def __init__(self, stream: rr.RecordingStream, run: str, sim: Simulation, batch: int = 256) -> None:
         self.stream, self.run, self.batch = stream, run, batch
         self.centroids = np.array([b.centroid for b in sim.world.buildings])
         self.n_agents, self._dt = sim.config.n_agents, sim.config.dt
         self._ids = [b.id for b in sim.world.buildings]
         self._recent: list[str] = []  # the last explanations, newest first in the document view
         self._cell_index, self._n_cells = sim.fire_grid.cell_index, sim.grid.n_cells
+        self._sizes = sim.sizes
         self._weighted = getattr(sim.policy, "weights", None) is not None
         self._names = tuple(getattr(sim.policy, "feature_names", ()))
         self._agent_colours = _packed(AGENT_COLOURS[np.arange(self.n_agents) % len(AGENT_COLOURS)])
@@ -144,16 +152,15 @@ class EpisodeRecorder:
         self._ticks: list[int] = []
         self._positions: list[np.ndarray] = []
         self._targets: list[np.ndarray] = []
-        self._value: list[float] = []
-        self._burning: list[float] = []
-        self._building_ticks: list[int] = []
-        self._building_colours: list[np.ndarray] = []
-        self._fire_ticks: list[int] = []
-        self._fire_images: list[bytes] = []
+        self._health: list[np.ndarray] = []  # per building, this tick (a fresh array every tick)
+        self._burning: list[np.ndarray] = []
+        self._fuel: list[np.ndarray] = []  # per building cell
+        self._intensity: list[np.ndarray] = []
+        self._bias_tasks: list[np.ndarray | None] = []
         self._event_ticks: list[int] = []
         self._event_text: list[str] = []
         self._event_level: list[str] = []
-        self._bias: list[np.ndarray] = []
+        self._bias: list[np.ndarray | None] = []
         self._why_ticks: list[int] = []
         self._why_text: list[str] = []
         self._label_ticks: list[int] = []
@@ -167,7 +174,7 @@ class EpisodeRecorder:
         log(f"{run}/world", rr.Transform3D(translation=[0.0, height, 0.0], mat3x3=np.diag([1.0, -1.0, 1.0])),
             static=True)
         rows, cols = sim.grid.shape
-        log(f"{run}/world/fire", rr.Transform3D(scale=sim.grid.cell), rr.AnnotationContext(_fire_palette()),
+        log(f"{run}/world/fire", rr.Transform3D(scale=sim.grid.cell), _fire_context(),
             rr.SegmentationImage.from_fields(format=rr.components.ImageFormat(width=cols, height=rows,
                                                                                channel_datatype="U8"),
                                              opacity=1.0, draw_order=-10.0), static=True)
@@ -206,38 +213,23 @@ class EpisodeRecorder:
         self.stream.log(f"{run}/policy/card", rr.TextDocument(text, media_type="text/markdown"), static=True)
 
     def _gather(self, sim: Simulation) -> None:
-        """Buffer this tick's state; unchanged building colours and fire cells are not kept again."""
+        """Keep this tick's state (references: the simulation makes fresh arrays every tick);
+        everything derived from it is computed in `flush`, for the batch at once."""
         tick = sim.tick
         self._ticks.append(tick)
-        self._positions.append(sim.positions)  # a fresh array every step, never changed in place
-        self._targets.append(sim.targets.copy())  # arrows to them are made in flush, for the batch at once
-        self._value.append(sim.value_remaining)
-        self._burning.append(float(sim.burning.sum()))
-        state = np.where(sim.burning, 2, np.where(sim.health > 0, 0, 1))
-        if self._building_state is None or not np.array_equal(state, self._building_state):
-            self._building_state = state
-            self._building_ticks.append(tick)
-            self._building_colours.append(_STATE_COLOURS[state[self._ring_building]])
-        self._gather_bias(sim, tick)
-        classes = self._cell_classes(sim)
-        if self._fire is None or not np.array_equal(classes, self._fire):
-            self._fire = classes
-            self._fire_ticks.append(tick)
-            self._fire_images.append(classes)
-
-    def _gather_bias(self, sim: Simulation, tick: int) -> None:
-        """Each task's bias this tick (NaN where a building is no task), and every 10 ticks the
-        bias and its top features as each building's hover label."""
-        series = np.full(len(self._ids), np.nan)
+        self._positions.append(sim.positions)
+        self._targets.append(sim.targets.copy())
+        self._health.append(sim.health)
+        self._burning.append(sim.burning)
+        self._fuel.append(sim.fire_state.fuel)
+        self._intensity.append(sim.fire_state.intensity)
         market, bias = sim.market, sim.bias
-        if market is not None and bias is not None:
-            series[market.tasks] = bias
-        self._bias.append(series)
-        if market is None or bias is None or tick % _LABEL_EVERY:
-            return
-        shares = explain.contributions(sim.policy, market)
-        self._label_ticks.append(tick)
-        self._labels.append(explain.bias_labels(self._ids, market.tasks, bias, shares, self._names))
+        self._bias_tasks.append(None if market is None else market.tasks)
+        self._bias.append(bias)
+        if market is not None and bias is not None and tick % _LABEL_EVERY == 0:
+            shares = explain.contributions(sim.policy, market)
+            self._label_ticks.append(tick)
+            self._labels.append(explain.bias_labels(self._ids, market.tasks, bias, shares, self._names))
 
     def _gather_why(self, sim: Simulation, reassigned: np.ndarray) -> None:
         """A line for each responder whose task changed: the chosen task's profit taken apart,
@@ -296,24 +288,35 @@ class EpisodeRecorder:
              rr.Arrows2D.columns(origins=positions[assigned], vectors=self.centroids[targets[assigned]] -
                                  positions[assigned], colors=colours[assigned]).partition(
                  assigned.reshape(len(self._ticks), -1).sum(axis=1)))
-        send(f"{run}/metrics/value_remaining", ticks, rr.Scalars.columns(scalars=self._value))
-        send(f"{run}/metrics/burning_buildings", ticks, rr.Scalars.columns(scalars=self._burning))
-        if self._building_ticks:
-            send(f"{run}/world/buildings", timeline(self._building_ticks),
-                 rr.LineStrips2D.columns(colors=np.concatenate(self._building_colours)).partition(
-                     [len(c) for c in self._building_colours]))
-        if self._fire_ticks:  # whole images are made here, once a batch, from the building cells' classes
-            images = np.zeros((len(self._fire_images), self._n_cells), dtype=np.uint8)
-            images[:, self._cell_index] = np.array(self._fire_images)
+        health, burning = np.array(self._health), np.array(self._burning)  # (ticks, buildings)
+        value = (health * self._sizes).sum(axis=1) / self._sizes.sum()
+        send(f"{run}/metrics/value_remaining", ticks, rr.Scalars.columns(scalars=value))
+        send(f"{run}/metrics/burning_buildings", ticks, rr.Scalars.columns(scalars=burning.sum(axis=1)))
+        state = np.where(burning, 2, np.where(health > 0, 0, 1))
+        changed, self._building_state = _changed_rows(state, self._building_state)
+        if changed.size:
+            colours = _STATE_COLOURS[state[changed][:, self._ring_building]]
+            send(f"{run}/world/buildings", timeline([self._ticks[i] for i in changed]),
+                 rr.LineStrips2D.columns(colors=colours.ravel()).partition([colours.shape[1]] * len(changed)))
+        classes = _cell_classes(np.array(self._fuel), np.array(self._intensity))
+        changed, self._fire = _changed_rows(classes, self._fire)
+        if changed.size:  # whole images, from the building cells' classes
+            images = np.zeros((len(changed), self._n_cells), dtype=np.uint8)
+            images[:, self._cell_index] = classes[changed]
+            fire_ticks = [self._ticks[i] for i in changed]
             for start in range(0, len(images), _IMAGES_PER_CHUNK):  # small chunks load fast in the viewer
                 part = slice(start, start + _IMAGES_PER_CHUNK)
-                send(f"{run}/world/fire", timeline(self._fire_ticks[part]),
+                send(f"{run}/world/fire", timeline(fire_ticks[part]),
                      rr.SegmentationImage.columns(buffer=images[part]))  # one row (blob) per image
+        series = np.full((len(self._ticks), len(self._ids)), np.nan)  # each task's bias; NaN: no task
+        for row, (tasks, bias) in enumerate(zip(self._bias_tasks, self._bias, strict=True)):
+            if tasks is not None and bias is not None:
+                series[row, tasks] = bias
+        send(f"{run}/market/bias", ticks, rr.Scalars.columns(scalars=series.ravel()).partition(
+            [len(self._ids)] * len(self._ticks)))
         if self._event_ticks:
             send(f"{run}/events", timeline(self._event_ticks),
                  rr.TextLog.columns(text=self._event_text, level=self._event_level))
-        send(f"{run}/market/bias", ticks,
-             rr.Scalars.columns(scalars=np.concatenate(self._bias)).partition([len(self._ids)] * len(self._bias)))
         if self._label_ticks:
             send(f"{run}/world/bias", timeline(self._label_ticks),
                  rr.Points2D.columns(labels=[text for labels in self._labels for text in labels]).partition(
@@ -324,15 +327,6 @@ class EpisodeRecorder:
             send(f"{run}/market/latest", timeline(self._doc_ticks),
                  rr.TextDocument.columns(text=self._docs, media_type=["text/markdown"] * len(self._docs)))
         self._reset_buffers()
-
-    def _cell_classes(self, sim: Simulation) -> np.ndarray:
-        """The fire image's class of every building cell: 1..10 by fuel left, 11..20 by burning intensity."""
-        state = sim.fire_state
-        burning = state.intensity > 0
-        level = np.where(burning, state.intensity, state.fuel) * _FUEL_LEVELS  # the two scales have 10 levels
-        classes = np.minimum(level.astype(np.uint8), _FUEL_LEVELS - 1)
-        classes += np.where(burning, np.uint8(1 + _FUEL_LEVELS), np.uint8(1))
-        return classes
 
     def _gather_events(self, sim: Simulation, events) -> None:
         ids = self._ids
@@ -350,6 +344,26 @@ class EpisodeRecorder:
             self._event_text.append(f"t{sim.tick} {text}")
             self._event_level.append(level)
 
+
+
+def _cell_classes(fuel: np.ndarray, intensity: np.ndarray) -> np.ndarray:
+    """The fire image's class of each building cell (rows: ticks): 1..10 by fuel left, 11..20 by
+    burning intensity."""
+    burning = intensity > 0
+    level = np.where(burning, intensity, fuel) * _FUEL_LEVELS  # the two scales have 10 levels each
+    classes = np.minimum(level.astype(np.uint8), _FUEL_LEVELS - 1)
+    classes += np.where(burning, np.uint8(1 + _FUEL_LEVELS), np.uint8(1))
+    return classes
+
+
+def _changed_rows(rows: np.ndarray, before: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """Indices of the rows that differ from the row before them (the first from `before`), and
+    the last row, to compare the next batch with: what did not change is not sent again."""
+    previous = np.concatenate([rows[:1] if before is None else before[None], rows[:-1]])
+    changed = np.flatnonzero((rows != previous).any(axis=1))
+    if before is None:
+        changed = np.union1d([0], changed)
+    return changed, rows[-1].copy()
 
 
 def close(stream: rr.RecordingStream, *recorders: EpisodeRecorder) -> None:
