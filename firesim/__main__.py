@@ -1,5 +1,5 @@
 import sys
 
-from firesim.cli import main
+from firesim.entry import main
 
 sys.exit(main())

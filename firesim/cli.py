@@ -456,10 +456,9 @@ def command_bench(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from learner.evaluation import SchedulerError, TrialFolderError
-
-    options = {TrialFolderError: lambda args: "--out",
-               SchedulerError: lambda args: "--scheduler" if getattr(args, "scheduler", None) else "--executor dask"}
+    options = {"learner.evaluation.TrialFolderError": lambda args: "--out",
+               "learner.evaluation.SchedulerError":
+                   lambda args: "--scheduler" if getattr(args, "scheduler", None) else "--executor dask"}
     return run_command(PROG, build_parser, argv, {"compare": " (finished trials are kept: run again with --resume)"},
                        options)
 

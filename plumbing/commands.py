@@ -118,12 +118,13 @@ def _terminate(signum, frame) -> None:
 
 def run_command(prog: str, build_parser: Callable[[], argparse.ArgumentParser], argv: list[str] | None,
                 interrupted_hints: dict[str, str] | None = None,
-                options: dict[type, Callable[[argparse.Namespace], str]] | None = None) -> int:
+                options: dict[str, Callable[[argparse.Namespace], str]] | None = None) -> int:
     """Parse `argv` and call `args.handler(args)`: an InputError prints one line and returns 2,
     Ctrl-C or SIGTERM returns 130, wherever it arrives (start-up included).
 
-    options: for a library's typed error, the option it is about (from the parsed arguments),
-    put before its message: library code never speaks command line itself.
+    options: for a library's typed error, named "module.Class" so that nothing is imported
+    before Ctrl-C is handled, the option it is about (from the parsed arguments), put before
+    its message: library code never speaks command line itself.
     """
     args = None
     command = prog
@@ -137,7 +138,8 @@ def run_command(prog: str, build_parser: Callable[[], argparse.ArgumentParser], 
             warnings.simplefilter("ignore", RuntimeWarning)
             return args.handler(args)
     except InputError as exc:
-        option = next((name(args) for kind, name in (options or {}).items() if isinstance(exc, kind)), "")
+        kinds = {f"{kind.__module__}.{kind.__qualname__}" for kind in type(exc).__mro__}
+        option = next((name(args) for kind, name in (options or {}).items() if kind in kinds), "")
         print(f"{command}: error: {option + ': ' if option else ''}{short_text(str(exc), 400)}", file=sys.stderr)
         return 2
     except UndefinedNumber as exc:

@@ -272,9 +272,8 @@ def command_bench(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from strategy_game.opponents import OpponentError
-
-    return run_command(PROG, build_parser, argv, options={OpponentError: lambda args: "--opponent"})
+    return run_command(PROG, build_parser, argv,
+                       options={"strategy_game.opponents.OpponentError": lambda args: "--opponent"})
 
 
 if __name__ == "__main__":

@@ -281,3 +281,13 @@ def test_no_pool_worker_outlives_a_killed_comparison(tmp_path):
     alive = [w for w in workers if Path(f"/proc/{w}").exists()
              and "zombie" not in Path(f"/proc/{w}/status").read_text().lower()]
     assert not alive
+
+
+@pytest.mark.parametrize("delay", [0.15, 0.4, 1.0])
+def test_ctrl_c_while_starting_up_is_a_clean_exit(delay):
+    proc = subprocess.Popen([sys.executable, "-m", "firesim", "run", "--ticks", "100000"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    time.sleep(delay)  # importing, parsing, building the world, or running
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "Traceback" not in err, err[-300:]
