@@ -70,7 +70,10 @@ def load_geojson(path: str | Path) -> World:
     if not shapes:
         counts = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in skipped.items() if v)
         raise InputError(f"{path}: expected at least one building polygon, found none ({counts or 'no features'})")
-    project = _projection([ring for polygons in shapes for rings in polygons for ring in rings])
+    rings = [ring for polygons in shapes for rings in polygons for ring in rings if len(ring) >= 3]
+    if not rings:
+        raise InputError(f"{path}: expected at least one usable building polygon, all were degenerate")
+    project = _projection(rings)
     footprints, kept_ids = [], []
     for polygons, bid in zip(shapes, ids, strict=True):
         pieces = [geometry.polygon(project(rings[0]), [project(h) for h in rings[1:]])

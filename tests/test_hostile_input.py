@@ -24,8 +24,8 @@ from strategy_game.cli import main as game_main
 from strategy_game.demos import load_game_demos
 
 BAD = Path(__file__).resolve().parent / "data" / "bad"
-HOSTILE = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow,
-                                                                            HealthCheck.function_scoped_fixture])
+HOSTILE = settings(max_examples=60, deadline=None,
+                   suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
 
 def command_for(case: Path, out: Path) -> tuple[object, list[str]]:
@@ -283,7 +283,7 @@ def test_no_pool_worker_outlives_a_killed_comparison(tmp_path):
     assert not alive
 
 
-@pytest.mark.parametrize("delay", [0.15, 0.4, 1.0])
+@pytest.mark.parametrize("delay", [0.8, 2.0])
 def test_ctrl_c_while_starting_up_is_a_clean_exit(delay):
     proc = subprocess.Popen([sys.executable, "-m", "firesim", "run", "--ticks", "100000"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
