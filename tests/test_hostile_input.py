@@ -24,8 +24,7 @@ from strategy_game.cli import main as game_main
 from strategy_game.demos import load_game_demos
 
 BAD = Path(__file__).resolve().parent / "data" / "bad"
-HOSTILE = settings(max_examples=60, deadline=None,
-                   suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+HOSTILE = settings(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
 
 def command_for(case: Path, out: Path) -> tuple[object, list[str]]:
