@@ -1,15 +1,7 @@
-"""The console script `firesim`: import the command line, then run it, so that Ctrl-C even
-while the command line is still being imported ends cleanly (exit 130, no traceback)."""
+"""The console script `firesim` (see plumbing.launch: Ctrl-C while importing is a clean exit)."""
 
-from __future__ import annotations
-
-import sys
+from plumbing.launch import launch
 
 
 def main() -> int:
-    try:
-        from firesim.cli import main as run
-    except KeyboardInterrupt:
-        print("\nfiresim: interrupted", file=sys.stderr)
-        return 130
-    return run()
+    return launch("firesim", "firesim.cli")

@@ -1,15 +1,7 @@
-"""The console script `strategy-game`: import the command line, then run it, so that Ctrl-C even
-while the command line is still being imported ends cleanly (exit 130, no traceback)."""
+"""The console script `strategy-game` (see plumbing.launch: Ctrl-C while importing is a clean exit)."""
 
-from __future__ import annotations
-
-import sys
+from plumbing.launch import launch
 
 
 def main() -> int:
-    try:
-        from strategy_game.cli import main as run
-    except KeyboardInterrupt:
-        print("\nstrategy-game: interrupted", file=sys.stderr)
-        return 130
-    return run()
+    return launch("strategy-game", "strategy_game.cli")
