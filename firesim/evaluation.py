@@ -7,8 +7,10 @@ from pathlib import Path
 
 import numpy as np
 
+from firesim.batch import run_batch
+from firesim.environment import EpisodeSeeds, Layout, SimConfig, WorldModel
 from firesim.named_policies import resolve_policy
-from firesim.simulation import EpisodeSeeds, SimConfig, WorldModel, make_simulation, run_episode
+from firesim.simulation import controller_for, make_simulation
 from firesim.world import World, generate_world
 from firesim.world_files import load_world
 from learner.evaluation import TrialLog, TrialRunner, file_digest, read_rows, trial_seeds
@@ -40,17 +42,38 @@ def trial_world(spec: FireTrialSpec, seed: int) -> World:
 def trial_simulations(spec: FireTrialSpec, seed: int):
     """The policy's and the baseline's simulations of one trial, sharing the world's model."""
     config = replace(SimConfig(), n_agents=spec.n_agents, ticks=spec.ticks)
-    world = trial_world(spec, seed)
-    model = WorldModel(world, config)
-    return [make_simulation(seed, config, world=world, policy=resolve_policy(name), model=model)
+    model = WorldModel(trial_world(spec, seed), config)
+    return [make_simulation(seed, config, policy=resolve_policy(name), model=model)
             for name in (spec.policy, spec.baseline)]
 
 
-def fire_trial(index: int, seed: int, spec: FireTrialSpec) -> dict:
-    """Run trial `index`: value remaining of the policy and of the baseline."""
-    policy_sim, baseline_sim = trial_simulations(spec, seed)
-    return {"trial": index, "seed": seed, "policy": run_episode(policy_sim, spec.ticks),
-            "baseline": run_episode(baseline_sim, spec.ticks)}
+BATCH_TRIALS = 50  # trials stepped in lockstep by one worker (100 episodes)
+
+
+def fire_trials(indices: list[int], seeds: list[int], spec: FireTrialSpec) -> list[dict]:
+    """Run these trials in lockstep: each one's value remaining of the policy and of the baseline.
+
+    Episodes 2k and 2k+1 are trial k's policy and baseline, on one world; each is the episode
+    `firesim run --seed` plays alone.
+    """
+    config = replace(SimConfig(), n_agents=spec.n_agents, ticks=spec.ticks)
+    if spec.world == "random":
+        models = [WorldModel(trial_world(spec, seed), config) for seed in seeds]
+        layout = Layout(models, np.repeat(np.arange(len(models)), 2))
+    else:  # one world file: every episode plays the same model
+        layout = Layout([WorldModel(trial_world(spec, seeds[0]), config)], np.zeros(2 * len(seeds), dtype=np.int64))
+    policies = [_controllers(spec.policy, len(seeds)), _controllers(spec.baseline, len(seeds))]
+    controllers = [policies[role][k] for k in range(len(seeds)) for role in (0, 1)]
+    values = run_batch(layout, [s for s in seeds for _ in (0, 1)], controllers, spec.ticks)
+    return [{"trial": index, "seed": seed, "policy": values[2 * k], "baseline": values[2 * k + 1]}
+            for k, (index, seed) in enumerate(zip(indices, seeds, strict=True))]
+
+
+def _controllers(name: str, count: int) -> list:
+    """One controller for all of a policy's episodes; the expert plans each episode on its own."""
+    if name == "expert":
+        return [controller_for(resolve_policy(name)) for _ in range(count)]
+    return [controller_for(resolve_policy(name))] * count
 
 
 def compare(spec: FireTrialSpec, trials: int, seed: int, out: Path, executor: str = "local",
@@ -69,7 +92,7 @@ def compare(spec: FireTrialSpec, trials: int, seed: int, out: Path, executor: st
         if on_row is not None and len(log.rows):
             on_row(len(log.rows))
         try:
-            for row in runner.run(fire_trial, spec, seeds, missing):
+            for row in runner.run(fire_trials, spec, seeds, missing, BATCH_TRIALS):
                 if log.add(row) and on_row is not None:
                     on_row(1)
         finally:

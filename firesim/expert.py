@@ -18,12 +18,17 @@ every `replan_every` ticks; in between it keeps its allocation, as a crew commit
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
+from scipy.sparse.csgraph import connected_components
 
 from firesim import fire as firemodel
-from firesim.simulation import Simulation
+from firesim.environment import BatchState, Layout, WorldModel
+from firesim.market_control import MarketController
+from firesim.tasks import TaskMarket
 from market import UNASSIGNED, sequential_auction
 
 
@@ -41,8 +46,29 @@ class ExpertSettings:
     seed: int = 12345  # of the rollouts' own random draws (never the episode's streams)
 
 
+@dataclass(frozen=True)
+class Situation:
+    """What the expert reads of one episode of a batch: its world and its current state."""
+
+    model: WorldModel
+    tick: int
+    fuel: np.ndarray
+    intensity: np.ndarray
+    burning: np.ndarray
+    positions: np.ndarray  # (A, 2)
+    market: TaskMarket  # the default market's pricing of this state
+
+    @staticmethod
+    def of(layout: Layout, state: BatchState, episode: int) -> Situation:
+        pricer = MarketController()
+        pricer.decide(layout, state, [episode])
+        return Situation(layout.model(episode), state.tick, state.fuel[layout.cells(episode)],
+                         state.intensity[layout.cells(episode)], state.burning[layout.buildings(episode)],
+                         state.positions[episode], pricer.market_of(layout, episode))
+
+
 class Expert:
-    """Chooses every responder's target; use `allocate(sim)` each tick, then `sim.step(targets)`."""
+    """A controller: state in, every responder's target out (one Expert per episode it plans for)."""
 
     name = "expert"
 
@@ -53,56 +79,62 @@ class Expert:
         self._planned_at = -10**9
         self._fires_at_plan: np.ndarray | None = None
         self._between: np.ndarray | None = None  # building-to-building travel times, seconds
+        self._between_of: WorldModel | None = None
         self.decisions = 0
-        self.replanned = False  # did the last allocate() plan afresh?
+        self.replanned = False  # did the last decision plan afresh?
         self.last_default: np.ndarray | None = None  # the market's allocation at the last plan
 
     # ------------------------------------------------------------------ deciding
 
-    def allocate(self, sim: Simulation) -> np.ndarray:
-        fires = np.flatnonzero(sim.burning)
-        stale = (self._plan is None or sim.tick - self._planned_at >= self.settings.replan_every
+    def decide(self, layout: Layout, state: BatchState, episodes: Sequence[int] | np.ndarray) -> np.ndarray:
+        """(len(episodes), agents) targets; an Expert keeps the plan of one episode, so `episodes` is one."""
+        if len(episodes) != 1:
+            raise ValueError("an Expert plans for one episode; give each episode its own")
+        episode = int(episodes[0])
+        fires = np.flatnonzero(state.burning[layout.buildings(episode)])
+        stale = (self._plan is None or state.tick - self._planned_at >= self.settings.replan_every
                  or not np.array_equal(fires, self._fires_at_plan))
         self.replanned = stale
         if stale:
-            self._plan = self.plan(sim)
-            self._planned_at, self._fires_at_plan = sim.tick, fires
-        return self._plan
+            self._plan = self.plan(Situation.of(layout, state, episode))
+            self._planned_at, self._fires_at_plan = state.tick, fires
+        return self._plan[None, :].copy()
 
-    def plan(self, sim: Simulation) -> np.ndarray:
+    def plan(self, now: Situation) -> np.ndarray:
         """The best allocation of the current state, found by rollouts."""
-        market = sim.price()
-        default = self._market_allocation(sim, market)
+        market = now.market
+        default = self._market_allocation(market)
         self.last_default = default
-        fires = np.flatnonzero(sim.burning)
+        fires = np.flatnonzero(now.burning)
         if fires.size == 0:
             return default
         self.decisions += 1
-        candidates = self._candidates(sim, market, fires)
+        candidates = self._candidates(market, fires)
         rows = [default[None, :]] + ([candidates] if len(candidates) else [])
         candidates = np.unique(np.concatenate(rows), axis=0)
         # Screen every candidate with a few rollouts, then confirm the leaders against the market's
         # own allocation with many fresh ones, so a deviation is never rollout noise.
-        values = self._evaluate(sim, candidates, self.settings.samples)
+        values = self._evaluate(now, candidates, self.settings.samples)
         leaders = candidates[np.argsort(-values, kind="stable")[: self.settings.finalists]]
         finalists = np.unique(np.concatenate([default[None, :], leaders]), axis=0)
-        values = self._evaluate(sim, finalists, self.settings.confirm_samples)
+        values = self._evaluate(now, finalists, self.settings.confirm_samples)
         best = finalists[int(np.argmax(values))]
         at_default = np.flatnonzero((finalists == default).all(axis=1))[0]
         if values.max() - values[at_default] < self.settings.min_gain:
             best = default
-        return self._complete(sim, market, best)
+        return self._complete(market, best)
 
-    def _evaluate(self, sim: Simulation, candidates: np.ndarray, samples: int) -> np.ndarray:
+    def _evaluate(self, now: Situation, candidates: np.ndarray, samples: int) -> np.ndarray:
         """Mean value kept by each candidate over `samples` rollouts (common random numbers)."""
-        values = self._rollout(sim, np.tile(candidates, (samples, 1)), samples)
+        values = self.rollout(now, np.tile(candidates, (samples, 1)), samples)
         return values.reshape(samples, -1).mean(axis=0)
 
-    def _market_allocation(self, sim: Simulation, market) -> np.ndarray:
+    @staticmethod
+    def _market_allocation(market: TaskMarket) -> np.ndarray:
         assignment = sequential_auction(market.base)
         return np.where(assignment.task_of_agent >= 0, market.tasks[assignment.task_of_agent], UNASSIGNED)
 
-    def _candidates(self, sim: Simulation, market, fires: np.ndarray) -> np.ndarray:
+    def _candidates(self, market: TaskMarket, fires: np.ndarray) -> np.ndarray:
         """One allocation per set of fires to fight, responders matched to the set by the market.
 
         The sets are drawn from the fires nearest to some responder. Matching by the market (and
@@ -124,7 +156,8 @@ class Expert:
             out.append(np.where(won >= 0, fires[np.array(subset)][np.maximum(won, 0)], UNASSIGNED))
         return np.array(out, dtype=np.int64).reshape(-1, n_agents)
 
-    def _complete(self, sim: Simulation, market, targets: np.ndarray) -> np.ndarray:
+    @staticmethod
+    def _complete(market: TaskMarket, targets: np.ndarray) -> np.ndarray:
         """Responders without a fire go where the market would send them among the tasks left."""
         targets = targets.copy()
         idle = np.flatnonzero(targets == UNASSIGNED)
@@ -138,81 +171,128 @@ class Expert:
 
     # ------------------------------------------------------------------ rollouts
 
-    def _between_buildings(self, sim: Simulation) -> np.ndarray:
-        if self._between is None or self._between.shape[0] != sim.world.n_buildings:
-            n = sim.world.n_buildings
+    def _between_buildings(self, model: WorldModel) -> np.ndarray:
+        if self._between_of is not model:
+            n = model.world.n_buildings
             between = np.full((n, n), np.inf)
             for k in range(n):
-                field = sim.navigation.distance(k)
+                field = model.navigation.distance(k)
                 for j in range(n):
-                    ring = sim.grid.reach[j]
+                    ring = model.grid.reach[j]
                     if ring.size:
                         between[j, k] = float(field[ring].min())
-            self._between = between / sim.config.agent_speed
+            self._between, self._between_of = between / model.config.agent_speed, model
         return self._between
 
-    def _in_play(self, sim: Simulation) -> np.ndarray:
+    @staticmethod
+    def _in_play(now: Situation) -> np.ndarray:
         """(B,) buildings in the same fire cluster as a burning one (gaps within the kernel's radius)."""
-        from scipy.sparse.csgraph import connected_components
-
-        near = sim.geometry.gap <= sim.config.fire.kernel_radius
+        near = now.model.geometry.gap <= now.model.config.fire.kernel_radius
         _, label = connected_components(near, directed=False)
-        return np.isin(label, label[sim.burning])
+        return np.isin(label, label[now.burning])
 
-    def _rollout(self, sim: Simulation, candidates: np.ndarray, samples: int = 1) -> np.ndarray:
+    def rollout(self, now: Situation, candidates: np.ndarray, samples: int = 1) -> np.ndarray:
         """Value kept at the horizon by each row of `candidates` (C,).
 
         The rows come in `samples` equal blocks; each block draws its own ignition numbers and
-        every row of a block shares them (common random numbers).
+        every row of a block shares them (common random numbers). The fire is the environment's
+        own update (`firesim.fire.advance_cells`) on the cells fire can reach.
         """
-        settings, params, fire_grid = self.settings, sim.config.fire, sim.fire_grid
-        dt = sim.config.dt
+        settings, model = self.settings, now.model
+        config, fire_grid = model.config, model.fire_grid
         n_candidates, n_agents = candidates.shape
-        between = self._between_buildings(sim)
-        cells = sim.grid.flat_index(sim.positions)
-        targets = candidates.copy()
+        between = self._between_buildings(model)
+        cells = model.grid.flat_index(now.positions)
         eta = np.zeros((n_candidates, n_agents))
         for agent in range(n_agents):
-            chosen = targets[:, agent]
+            chosen = candidates[:, agent]
             ok = chosen != UNASSIGNED
-            distance = sim.navigation.travel_distance(chosen[ok], cells[agent:agent + 1])[0]
-            eta[ok, agent] = distance / sim.config.agent_speed
+            distance = model.navigation.travel_distance(chosen[ok], cells[agent:agent + 1])[0]
+            eta[ok, agent] = distance / config.agent_speed
         # Only the cells fire can reach matter: those of buildings linked to a burning one by
         # gaps the heat kernel spans. Elsewhere every candidate keeps the same value.
-        cells_in_play = np.flatnonzero(self._in_play(sim)[fire_grid.building_of_cell])
-        fuel = np.repeat(sim.fire_state.fuel[None, cells_in_play], n_candidates, axis=0)
-        intensity = np.repeat(sim.fire_state.intensity[None, cells_in_play], n_candidates, axis=0)
-        kernel = fire_grid.kernel[cells_in_play][:, cells_in_play]  # the environment's own, restricted
-        building_of_cell = fire_grid.building_of_cell[cells_in_play]
-        n_buildings = fire_grid.n_buildings
-        offsets = (np.arange(n_candidates) * n_buildings)[:, None]
-        rows = np.arange(n_candidates)[:, None]
-        for _ in range(settings.horizon):
-            burning = intensity > 0.0
-            building_burning = np.zeros((n_candidates, n_buildings), dtype=bool)
-            flat = (offsets + building_of_cell[None, :])[burning]
-            building_burning.ravel()[flat] = True
-            # a responder whose fire is out moves on to the nearest building still burning
-            assigned = targets != UNASSIGNED
-            done = assigned & (eta <= 0) & ~building_burning[rows, np.maximum(targets, 0)]
-            if done.any():
-                c, a = np.nonzero(done)
-                options = np.where(building_burning[c], between[targets[c, a]], np.inf)
-                nearest = np.argmin(options, axis=1)
-                found = np.isfinite(options[np.arange(len(c)), nearest])
-                targets[c, a] = np.where(found, nearest, UNASSIGNED)
-                eta[c, a] = np.where(found, options[np.arange(len(c)), nearest], 0.0)
-            working = (targets != UNASSIGNED) & (eta <= 0)
-            crews = np.zeros(n_candidates * n_buildings)
-            np.add.at(crews, (offsets + np.maximum(targets, 0))[working], 1.0)
-            suppression = crews.reshape(n_candidates, n_buildings)[:, building_of_cell] * params.suppression
-            draws = np.repeat(self._rng.random((samples, cells_in_play.size)), n_candidates // samples, axis=0)
-            fuel, intensity = firemodel.advance(fuel, intensity, kernel, params, draws, suppression, dt)
-            eta -= dt
-        health = np.zeros((n_candidates, n_buildings))
-        np.add.at(health, (rows, building_of_cell[None, :]), fuel)
-        health /= np.maximum(np.bincount(building_of_cell, minlength=n_buildings), 1)
-        still = np.zeros((n_candidates, n_buildings), dtype=bool)
-        still.ravel()[(offsets + building_of_cell[None, :])[intensity > 0]] = True
-        value = health * sim.sizes
-        return (value * np.where(still, 1.0 - settings.burning_penalty, 1.0)).sum(axis=1)
+        in_play = np.flatnonzero(self._in_play(now)[fire_grid.building_of_cell])
+        kernel = fire_grid.kernel[in_play][:, in_play]  # the environment's own, restricted
+        kernel.sort_indices()
+        draws = self._rng.random((settings.horizon, samples, in_play.size))
+        return _rollouts(now.fuel[in_play], now.intensity[in_play], kernel.indptr.astype(np.int64),
+                         kernel.indices.astype(np.int64), kernel.data, fire_grid.building_of_cell[in_play],
+                         candidates.astype(np.int64), eta, between, draws, n_candidates // samples,
+                         config.fire.suppression, firemodel.update_constants(config.fire, config.dt), config.dt,
+                         model.sizes, settings.burning_penalty)
+
+
+@njit(cache=True, nogil=True)
+def _rollouts(fuel0, intensity0, indptr, indices, weights, building_of_cell, candidates, eta0, between, draws,
+              rows_per_sample, suppression_per_crew, constants, dt, sizes, penalty):  # pragma: no cover
+    """Each candidate's future: responders travel for their real travel time, work until their
+    building is out, then go to the nearest building still burning; the fire advances with the
+    environment's update (all futures in lockstep, `advance_rows`) and draws[step, c //
+    rows_per_sample]. Returns the value kept at the horizon by each candidate (a building still
+    burning counts `penalty` of its value as lost)."""
+    n_candidates, n_agents = candidates.shape
+    horizon, n = draws.shape[0], fuel0.size
+    n_buildings = sizes.size
+    fuel, intensity = np.empty((n, n_candidates)), np.empty((n, n_candidates))
+    for i in range(n):
+        fuel[i, :] = fuel0[i]
+        intensity[i, :] = intensity0[i]
+    new_fuel, new_intensity = np.empty_like(fuel), np.empty_like(fuel)
+    heat, suppression, step_draws = np.empty_like(fuel), np.empty_like(fuel), np.empty_like(fuel)
+    targets, eta = candidates.copy(), eta0.copy()
+    lit = np.zeros((n_candidates, n_buildings), dtype=np.bool_)
+    crews = np.zeros((n_buildings, n_candidates))
+    for step in range(horizon):
+        lit[:, :] = False
+        any_lit = False
+        for i in range(n):
+            for c in range(n_candidates):
+                if intensity[i, c] > 0.0:
+                    lit[c, building_of_cell[i]] = True
+                    any_lit = True
+        if not any_lit:
+            break  # nothing burns anywhere: nothing changes from here to the horizon
+        crews[:, :] = 0.0
+        for c in range(n_candidates):
+            for a in range(n_agents):
+                target = targets[c, a]
+                if target != UNASSIGNED and eta[c, a] <= 0.0 and not lit[c, target]:
+                    # its fire is out: on to the nearest building still burning
+                    best, best_time = -1, np.inf
+                    for b in range(n_buildings):
+                        if lit[c, b] and between[target, b] < best_time:
+                            best, best_time = b, between[target, b]
+                    if best >= 0:
+                        targets[c, a], eta[c, a] = best, best_time
+                    else:
+                        targets[c, a], eta[c, a] = UNASSIGNED, 0.0
+                if targets[c, a] != UNASSIGNED and eta[c, a] <= 0.0:
+                    crews[targets[c, a], c] += 1.0
+        for i in range(n):
+            crew = crews[building_of_cell[i]]
+            for c in range(n_candidates):
+                suppression[i, c] = crew[c] * suppression_per_crew
+                step_draws[i, c] = draws[step, c // rows_per_sample, i]
+        firemodel.advance_rows(fuel, intensity, indptr, indices, weights, step_draws, suppression, constants,
+                               new_fuel, new_intensity, heat)
+        fuel, new_fuel = new_fuel, fuel
+        intensity, new_intensity = new_intensity, intensity
+        for c in range(n_candidates):
+            for a in range(n_agents):
+                eta[c, a] -= dt
+    values = np.empty(n_candidates)
+    for c in range(n_candidates):
+        health = np.zeros(n_buildings)
+        count = np.zeros(n_buildings)
+        still = np.zeros(n_buildings, dtype=np.bool_)
+        for i in range(n):
+            b = building_of_cell[i]
+            health[b] += fuel[i, c]
+            count[b] += 1.0
+            still[b] = still[b] or intensity[i, c] > 0.0
+        total = 0.0
+        for b in range(n_buildings):
+            kept = health[b] / max(count[b], 1.0) * sizes[b]
+            total += kept * (1.0 - penalty) if still[b] else kept
+        values[c] = total
+    return values

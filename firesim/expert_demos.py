@@ -28,7 +28,7 @@ def expert_demonstrations(count: int, seed: int, config: SimConfig, world: str |
         sim = make_simulation(episode_seed, config, world=world, n_buildings=n_buildings, policy=expert)
         taken, last = 0, -spacing
         for _ in range(config.ticks):
-            targets = expert.allocate(sim)
+            targets = sim.decide()
             teaches = (expert.replanned and expert.last_default is not None
                        and not np.array_equal(targets, expert.last_default)
                        and (targets != UNASSIGNED).all() and sim.tick - last >= spacing)

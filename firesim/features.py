@@ -19,10 +19,12 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import shapely
+from numba import njit
 from scipy.spatial import cKDTree
 
 from firesim.world import World
@@ -69,8 +71,6 @@ class WorldGeometry:
     relative_size: np.ndarray  # (B,) area / mean area
     gap: np.ndarray  # (B, B) wall-to-wall metres, inf on the diagonal and beyond the cutoff
     blur: np.ndarray  # (B, B) Gaussian weights between centroids, zero diagonal
-    size_density_scale: float
-    health_density_scale: float
 
 
 def world_geometry(world: World) -> WorldGeometry:
@@ -90,49 +90,33 @@ def world_geometry(world: World) -> WorldGeometry:
     d2 = ((centroids[:, None, :] - centroids[None, :, :]) ** 2).sum(axis=2)
     blur = np.exp(-d2 / (2 * BLUR_SIGMA**2))
     np.fill_diagonal(blur, 0.0)
-    return WorldGeometry(relative_size, gap, blur, DENSITY_SCALE, DENSITY_SCALE)
+    return WorldGeometry(relative_size, gap, blur)
 
 
 class TaskFeaturizer:
     """Computes task features tick after tick, keeping what only changes with the set of tasks.
 
     The set of tasks shrinks only when a building burns out, so the parts that depend on it
-    alone (nearest other task, the blur among tasks, blurred size) are cached for it.
+    alone (nearest other task, blurred size) are cached for it. The arithmetic is
+    `features_into`, the same compiled code the environment's market runs.
     """
 
     def __init__(self, geo: WorldGeometry) -> None:
         self.geo = geo
-        self._key: bytes | None = None
-
-    def _prepare(self, tasks: np.ndarray) -> None:
-        geo, n = self.geo, len(tasks)
-        self._static = np.empty((n, 3))
-        self._static[:, 0] = geo.relative_size[tasks]
-        self._static[:, 1] = np.exp(-geo.gap[np.ix_(tasks, tasks)].min(axis=1) / GAP_SCALE) if n > 1 else 0.0
-        self._blur = geo.blur[np.ix_(tasks, tasks)]
-        self._static[:, 2] = self._blur @ geo.relative_size[tasks] / geo.size_density_scale
-        self._key = tasks.tobytes()
+        self._static = np.zeros((len(geo.relative_size), 2))
+        self._cached_count = np.full(1, -1, dtype=np.int64)
 
     def __call__(self, tasks: np.ndarray, burning: np.ndarray, health: np.ndarray,
                  travel_time: np.ndarray) -> TaskFeatures:
-        """Features of `tasks` (building indices).
+        """Features of `tasks` (building indices, increasing).
 
         burning, health: (B,) per building; travel_time: (n_agents, n_tasks) seconds.
         """
-        if self._key != tasks.tobytes():
-            self._prepare(tasks)
-        task_health = health[tasks]
+        tasks = np.ascontiguousarray(tasks, dtype=np.int64)
         values = np.empty((len(tasks), len(FEATURE_NAMES)))
-        values[:, 0] = burning[tasks]
-        values[:, 1] = self._static[:, 0]
-        values[:, 2] = task_health
-        values[:, 3] = self._static[:, 1]
-        values[:, 4] = np.exp(travel_time.min(axis=0) * (-1.0 / TRAVEL_SCALE)) if travel_time.shape[0] else 0.0
-        values[:, 5] = self._static[:, 2]
-        values[:, 6] = self._blur @ task_health * (1.0 / self.geo.health_density_scale)
-        values[:, 7] = 1.0
-        intact_value = self._static[:, 0] * task_health * ~burning[tasks]
-        values[:, 8] = self._blur @ intact_value * (1.0 / self.geo.size_density_scale)
+        features_into(tasks, np.asarray(burning, dtype=np.bool_), np.asarray(health, dtype=np.float64),
+                      np.ascontiguousarray(travel_time, dtype=np.float64), self.geo.relative_size,
+                      self.geo.gap, self.geo.blur, self._static, self._cached_count, values)
         return TaskFeatures(FEATURE_NAMES, values, tasks)
 
 
@@ -140,3 +124,50 @@ def task_features(geo: WorldGeometry, tasks: np.ndarray, burning: np.ndarray, he
                   travel_time: np.ndarray) -> TaskFeatures:
     """Features of `tasks` in one call (no caching across ticks)."""
     return TaskFeaturizer(geo)(tasks, burning, health, travel_time)
+
+
+@njit(cache=True, nogil=True)
+def features_into(tasks, burning, health, travel_time, relative_size, gap, blur, static, cached_count,
+                  values):  # pragma: no cover - compiled
+    """The feature matrix (n_tasks x 9, FEATURE_NAMES order) of `tasks` into `values`.
+
+    static: (B, 2) per building, the parts that depend only on the set of tasks (nearest other
+    task, blurred size); recomputed when the number of tasks (which only shrinks) differs from
+    cached_count[0]. burning, health, relative_size: (B,); gap, blur: (B, B); travel_time:
+    (n_agents, n_tasks) seconds.
+    """
+    n = tasks.size
+    if cached_count[0] != n:
+        for i in range(n):
+            b = tasks[i]
+            nearest, blurred = np.inf, 0.0
+            for j in range(n):
+                other = tasks[j]
+                nearest = min(nearest, gap[b, other])
+                blurred += blur[b, other] * relative_size[other]
+            static[b, 0] = math.exp(-nearest / GAP_SCALE) if n > 1 else 0.0
+            static[b, 1] = blurred / DENSITY_SCALE
+        cached_count[0] = n
+    n_agents = travel_time.shape[0]
+    for i in range(n):
+        b = tasks[i]
+        blurred_health, threatened = 0.0, 0.0
+        for j in range(n):
+            other = tasks[j]
+            weight = blur[b, other]
+            blurred_health += weight * health[other]
+            if not burning[other]:
+                threatened += weight * (relative_size[other] * health[other])
+        closest = np.inf
+        for a in range(n_agents):
+            closest = min(closest, travel_time[a, i])
+        row = values[i]
+        row[0] = 1.0 if burning[b] else 0.0
+        row[1] = relative_size[b]
+        row[2] = health[b]
+        row[3] = static[b, 0]
+        row[4] = math.exp(closest * (-1.0 / TRAVEL_SCALE)) if n_agents else 0.0
+        row[5] = static[b, 1]
+        row[6] = blurred_health * (1.0 / DENSITY_SCALE)
+        row[7] = 1.0
+        row[8] = threatened * (1.0 / DENSITY_SCALE)

@@ -17,9 +17,11 @@ A building's health is the mean fuel of its cells.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+from numba import njit
 from scipy.spatial import cKDTree
 
 from firesim.grid import FREE, Grid
@@ -45,7 +47,7 @@ class FireGrid:
     building_of_cell: np.ndarray  # (n,) building index
     first_cell: np.ndarray  # (n_buildings,) offset of each building's first cell
     cell_count: np.ndarray  # (n_buildings,) cells per building
-    kernel: object  # scipy.sparse CSR (n, n): heat weight from cell j to cell i, zero diagonal
+    kernel: object  # scipy.sparse CSR (n, n): heat weight from cell j to cell i, zero diagonal, symmetric
     grid_shape: tuple[int, int]
 
     @property
@@ -83,7 +85,9 @@ def build_fire_grid(grid: Grid, params: FireParams) -> FireGrid:
     pairs = tree.sparse_distance_matrix(tree, params.kernel_radius, output_type="coo_matrix")
     keep = pairs.row != pairs.col
     weights = np.exp(-pairs.data[keep] / params.kernel_length)
-    kernel = sparse.csr_matrix((weights, (pairs.row[keep], pairs.col[keep])), shape=(len(cell_index),) * 2)
+    row, col = pairs.row[keep], pairs.col[keep]
+    kernel = sparse.csr_matrix((weights, (row, col)), shape=(len(cell_index),) * 2)
+    kernel.sort_indices()  # the heat sums run over increasing cells
     return FireGrid(cell_index, building_of_cell, first_cell, cell_count, kernel, grid.shape)
 
 
@@ -102,34 +106,106 @@ def fire_step(state: FireState, fire_grid: FireGrid, params: FireParams, rng: np
     One draw per cell every tick, whatever burns, keeps paired runs aligned.
     """
     draws = rng.random(fire_grid.n_cells)
-    fuel, intensity = advance(state.fuel, state.intensity, fire_grid.kernel, params, draws, suppression, dt)
+    fuel, intensity = advance(state.fuel, state.intensity, fire_grid, params, draws, suppression, dt)
     return FireState(fuel, intensity)
 
 
-def advance(fuel: np.ndarray, intensity: np.ndarray, kernel, params: FireParams, draws: np.ndarray,
+def advance(fuel: np.ndarray, intensity: np.ndarray, fire_grid: FireGrid, params: FireParams, draws: np.ndarray,
             suppression: np.ndarray | None = None, dt: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """The fire's update on arrays, from the previous state at once: (n,) cells of one episode, or
-    (batch, n) for many futures or episodes in lockstep (the expert's rollouts). kernel: (n, n)
-    sparse heat weights; draws: uniform numbers of the ignition test, the shape of `fuel`.
+    (batch, n) rows of many futures. draws: uniform numbers of the ignition test, the shape of
+    `fuel`; suppression the same shape (or None): intensity per second removed.
 
-    Each row of a batch is computed exactly as that row alone would be (the sparse product
-    accumulates every column in the same order), so a rollout and the environment agree draw
-    for draw.
+    This is `advance_cells`, the environment's own update, row by row.
     """
-    burning = intensity > 0.0
-    heat = kernel @ intensity if intensity.ndim == 1 else (kernel @ intensity.T).T
-    grown = np.minimum(intensity + params.growth * dt, 1.0)
-    if suppression is not None:
-        grown -= suppression * dt
-    new_intensity = np.where(burning, grown, 0.0)
-    new_fuel = fuel - params.burn_rate * intensity * dt
-    spent = new_fuel <= 0.0
-    new_fuel[spent] = 0.0
-    new_intensity[spent | (new_intensity < 0.0)] = 0.0
-    hazard = params.ignition * heat * dt
-    ignites = ~burning & (fuel > 0.0) & (draws < -np.expm1(-hazard))
-    new_intensity[ignites] = params.ignition_intensity
-    return new_fuel, new_intensity
+    rows_fuel, rows_intensity = np.atleast_2d(fuel), np.atleast_2d(intensity)
+    rows_draws = np.atleast_2d(draws)
+    rows_suppression = (np.zeros_like(rows_fuel) if suppression is None
+                        else np.broadcast_to(suppression, rows_fuel.shape))
+    new_fuel, new_intensity = np.empty_like(rows_fuel), np.empty_like(rows_fuel)
+    heat = np.empty(rows_fuel.shape[1])
+    constants = update_constants(params, dt)
+    kernel = fire_grid.kernel
+    for r in range(rows_fuel.shape[0]):
+        advance_cells(rows_fuel[r], rows_intensity[r], kernel.indptr, kernel.indices, kernel.data, rows_draws[r],
+                      rows_suppression[r], constants, new_fuel[r], new_intensity[r], heat)
+    return new_fuel.reshape(np.shape(fuel)), new_intensity.reshape(np.shape(fuel))
+
+
+def update_constants(params: FireParams, dt: float) -> np.ndarray:
+    """The fire's parameters as the compiled update takes them."""
+    return np.array([params.growth * dt, params.burn_rate, params.ignition, dt, params.ignition_intensity])
+
+
+@njit(cache=True, nogil=True)
+def advance_cells(fuel, intensity, indptr, indices, weights, draws, suppression, constants, new_fuel,
+                  new_intensity, heat):  # pragma: no cover - compiled
+    """One fire update of n cells, from the previous state at once, into new_fuel and new_intensity.
+
+    Heat is gathered from the burning cells only (the kernel is symmetric, so row j holds what
+    cell j sends), in increasing j for every receiving cell: the same sum, term by term, as the
+    full sparse product, at a cost that follows the fire rather than the town.
+    """
+    n = fuel.size
+    heat[:n] = 0.0
+    for j in range(n):
+        level = intensity[j]
+        if level > 0.0:
+            for k in range(indptr[j], indptr[j + 1]):
+                heat[indices[k]] += weights[k] * level
+    for i in range(n):
+        new_fuel[i], new_intensity[i] = _cell_update(fuel[i], intensity[i], heat[i], draws[i], suppression[i],
+                                                     constants)
+
+
+@njit(cache=True, nogil=True)
+def advance_rows(fuel, intensity, indptr, indices, weights, draws, suppression, constants, new_fuel,
+                 new_intensity, heat):  # pragma: no cover - compiled
+    """`advance_cells` for R futures in lockstep: arrays are (n, R), a future per column.
+
+    The heat of every column is summed over the cells burning in any column, in increasing
+    order, a burning-nowhere term adding an exact zero: each column is, bit for bit, what
+    `advance_cells` computes for it alone, and the inner loop runs over contiguous columns.
+    """
+    n, rows = fuel.shape
+    heat[:, :] = 0.0
+    for j in range(n):
+        burns = False
+        for r in range(rows):
+            if intensity[j, r] > 0.0:
+                burns = True
+                break
+        if burns:
+            source = intensity[j]
+            for k in range(indptr[j], indptr[j + 1]):
+                target, weight = heat[indices[k]], weights[k]
+                for r in range(rows):
+                    target[r] += weight * source[r]
+    for i in range(n):
+        for r in range(rows):
+            new_fuel[i, r], new_intensity[i, r] = _cell_update(fuel[i, r], intensity[i, r], heat[i, r], draws[i, r],
+                                                               suppression[i, r], constants)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _cell_update(fuel, level, heat, draw, suppression, constants):  # pragma: no cover - compiled
+    """(fuel, intensity) of one cell after dt: growth less suppression, burning fuel, ignition by heat."""
+    growth_dt, burn_rate, ignition, dt, ignition_intensity = (constants[0], constants[1], constants[2],
+                                                              constants[3], constants[4])
+    burning = level > 0.0
+    grown = min(level + growth_dt, 1.0) - suppression * dt
+    left = fuel - burn_rate * level * dt
+    spent = left <= 0.0
+    after = grown if burning else 0.0
+    if spent or after < 0.0:
+        after = 0.0
+    if not burning and fuel > 0.0:
+        hazard = ignition * heat * dt
+        # 1 - exp(-h) < h, and expm1 is faithfully rounded, so a draw >= h never ignites: the
+        # cheap test settles most cells (all unheated ones) without the exponential
+        if draw < hazard and draw < -math.expm1(-hazard):
+            after = ignition_intensity
+    return (0.0 if spent else left), after
 
 
 def aftershocks(state: FireState, fire_grid: FireGrid, params: FireParams, rng: np.random.Generator,

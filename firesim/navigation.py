@@ -17,9 +17,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import sparse
+from numba import njit
 from scipy.ndimage import distance_transform_edt
-from scipy.sparse.csgraph import dijkstra
 
 from firesim.grid import EAGER_LIMIT, Grid
 
@@ -33,7 +32,7 @@ class NavigationFields:
         """centroids, radii: (B, 2) and (B,) of the buildings, for straight-line estimates in large worlds."""
         self.grid = grid
         self.eager = len(grid.reach) <= EAGER_LIMIT or centroids is None
-        self._centroids, self._radii = centroids, radii
+        self.centroids, self.radii = centroids, radii
         rows, cols = grid.shape
         passable = grid.passable
         padded = np.zeros((rows + 2, cols + 2), dtype=bool)
@@ -44,57 +43,51 @@ class NavigationFields:
             moves[:, :, k] = padded[1 + dr:rows + 1 + dr, 1 + dc:cols + 1 + dc]
         for k, (a, b) in _DIAGONAL_NEEDS.items():
             moves[:, :, k] &= moves[:, :, a] & moves[:, :, b]
-        self._moves = moves.reshape(rows * cols, 8)
-        self._neighbour = (np.arange(rows * cols)[:, None] + _OFFSETS[:, 0] * cols + _OFFSETS[:, 1])
-        self._neighbour = np.where(self._moves, self._neighbour, 0)
-        self._step_length = np.where(np.arange(8) < 4, grid.cell, grid.cell * math.sqrt(2.0))
-        self._graph = self._build_graph(passable)
+        self.moves = moves.reshape(rows * cols, 8)
+        neighbour = np.arange(rows * cols)[:, None] + _OFFSETS[:, 0] * cols + _OFFSETS[:, 1]
+        self.neighbour = np.where(self.moves, neighbour, 0)
+        self.step_length = np.where(np.arange(8) < 4, grid.cell, grid.cell * math.sqrt(2.0))
         # An agent pushed onto a blocked cell heads for the nearest passable one.
         _, (near_r, near_c) = distance_transform_edt(~passable, return_indices=True)
-        self._nearest_passable = (near_r * cols + near_c).ravel()
-        # Computed fields are rows of one growing matrix (row_of[k] for building k, -1 until
-        # computed), so per-tick look-ups stay single fancy-indexing gathers.
-        self._store = np.empty((min(len(grid.reach), 16), rows * cols), dtype=np.float32)
-        self._used = 0
-        self.row_of = np.full(len(grid.reach), -1, dtype=np.int64)
-        self._centres = grid.centres(np.arange(rows * cols))
+        self.nearest_passable = (near_r * cols + near_c).ravel()
+        self.centres = grid.centres(np.arange(rows * cols))
+        ring_cells = [np.asarray(r, dtype=np.int64) for r in grid.reach]
+        self._ring_start = np.concatenate([[0], np.cumsum([r.size for r in ring_cells])]).astype(np.int64)
+        self._ring_cells = np.concatenate(ring_cells) if ring_cells else np.empty(0, np.int64)
+        # Computed fields lie end to end in one growing float32 array: building k's field starts
+        # at field_start[k] (-1 until computed), so a look-up is a single index.
+        self.fields = np.empty(0, dtype=np.float32)
+        self.field_start = np.full(len(grid.reach), -1, dtype=np.int64)
+        if self.eager:
+            self.ensure(np.arange(len(grid.reach)))
 
-    def _build_graph(self, passable: np.ndarray) -> sparse.csr_matrix:
-        n = self.grid.n_cells
-        flat_passable = passable.ravel()
-        rows_idx, cols_idx, weights = [], [], []
-        for k in (0, 1, 4, 5):  # each undirected edge once
-            source = np.flatnonzero(self._moves[:, k] & flat_passable)
-            rows_idx.append(source)
-            cols_idx.append(self._neighbour[source, k])
-            weights.append(np.full(source.size, self._step_length[k]))
-        return sparse.csr_matrix((np.concatenate(weights), (np.concatenate(rows_idx), np.concatenate(cols_idx))),
-                                 shape=(n, n))
+    @property
+    def known(self) -> int:
+        """How many fields are computed."""
+        return int((self.field_start >= 0).sum())
 
-    def ensure(self, buildings: np.ndarray) -> None:
-        """Compute the fields of these buildings if they are not known yet."""
-        unknown = self.row_of[buildings] < 0
-        if not unknown.any():
-            return
-        for building in np.unique(np.asarray(buildings)[unknown]):
-            ring = self.grid.reach[building]
-            if ring.size:
-                field = dijkstra(self._graph, directed=False, indices=ring, min_only=True)
-                field[~self.grid.passable.ravel()] = np.inf
-            else:
-                field = np.inf
-            if self._used == len(self._store):
-                grown = np.empty((min(2 * len(self._store), len(self.row_of)), self._store.shape[1]), np.float32)
-                grown[: self._used] = self._store[: self._used]
-                self._store = grown
-            self._store[self._used] = field
-            self.row_of[building] = self._used
-            self._used += 1
+    def ensure(self, buildings: np.ndarray) -> np.ndarray:
+        """Compute the fields of these buildings not known yet; returns those it computed."""
+        buildings = np.asarray(buildings, dtype=np.int64)
+        missing = np.unique(buildings[self.field_start[buildings] < 0])
+        if missing.size:
+            n, used = self.grid.n_cells, self.known * self.grid.n_cells
+            if used + missing.size * n > self.fields.size:  # grow by doubling: appends stay cheap
+                capacity = min(max(2 * self.fields.size, used + missing.size * n, 16 * n), len(self.field_start) * n)
+                grown = np.empty(capacity, np.float32)
+                grown[:used] = self.fields[:used]
+                self.fields = grown
+            starts = used + n * np.arange(missing.size)
+            fill_fields(self.fields, starts, missing, self._ring_start, self._ring_cells, self.moves, self.neighbour,
+                        self.step_length)
+            self.field_start[missing] = starts
+        return missing
 
     def distance(self, building: int) -> np.ndarray:
         """(n_cells,) float32 metres to the building's ring; inf where unreachable or blocked."""
         self.ensure(np.array([building]))
-        return self._store[self.row_of[building]]
+        start = self.field_start[building]
+        return self.fields[start:start + self.grid.n_cells]
 
     def travel_distance(self, buildings: np.ndarray, cells: np.ndarray, exact: np.ndarray | None = None) -> np.ndarray:
         """(len(cells), len(buildings)) metres from each agent cell to each building's ring.
@@ -104,34 +97,105 @@ class NavigationFields:
         `exact` (and those already known) are priced by their fields; the others by a
         straight-line estimate.
         """
-        start = self._nearest_passable[cells]
-        extra = np.where(start == cells, 0.0, self.grid.cell)[:, None]
-        if self.eager or exact is None:
-            self.ensure(buildings)
-            return self._store[self.row_of[buildings][None, :], start[:, None]] + extra
-        self.ensure(buildings[exact])
-        rows = self.row_of[buildings]
-        known = rows >= 0
+        buildings, cells = np.asarray(buildings, dtype=np.int64), np.asarray(cells, dtype=np.int64)
+        self.ensure(buildings if self.eager or exact is None else buildings[exact])
         out = np.empty((len(cells), len(buildings)))
-        out[:, known] = self._store[rows[known][None, :], start[:, None]]
-        if not known.all():
-            away = self._centres[start][:, None, :] - self._centroids[buildings[~known]][None, :, :]
-            straight = np.sqrt((away * away).sum(axis=2)) - self._radii[buildings[~known]][None, :]
-            out[:, ~known] = np.maximum(straight, 0.0)
-        return out + extra
+        centroids = self.centroids if self.centroids is not None else np.zeros((len(self.field_start), 2))
+        radii = self.radii if self.radii is not None else np.zeros(len(self.field_start))
+        known = self.field_start >= 0
+        for a, cell in enumerate(cells):
+            travel_row(self.fields, self.field_start, known, buildings, int(cell), self.nearest_passable, self.centres,
+                       centroids, radii, self.grid.cell, out[a])
+        return out
 
-    def waypoints(self, cells: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Next cell centre for each agent heading to its target building, and whether it has arrived.
 
-        cells, targets: (n_agents,) agent cells and target building indices (>= 0). An agent
-        off the field (on a blocked cell) or boxed in heads for the nearest passable cell.
-        """
-        self.ensure(targets)
-        rows = self.row_of[targets]
-        arrived = self._store[rows, cells] == 0.0
-        neighbours = self._neighbour[cells]
-        cost = np.where(self._moves[cells], self._store[rows[:, None], neighbours] + self._step_length, np.inf)
-        best = np.argmin(cost, axis=1)
-        agents = np.arange(len(cells))
-        nxt = np.where(np.isfinite(cost[agents, best]), neighbours[agents, best], self._nearest_passable[cells])
-        return self._centres[nxt], arrived
+@njit(cache=True, nogil=True)
+def fill_fields(fields, starts, buildings, ring_start, ring_cells, moves, neighbour,
+                step_length):  # pragma: no cover - compiled
+    """Each building's geodesic field from its ring cells, into fields[starts[i]:starts[i] + n_cells]."""
+    n = moves.shape[0]
+    for i in range(buildings.size):
+        b = buildings[i]
+        ring = ring_cells[ring_start[b]:ring_start[b + 1]]
+        fields[starts[i]:starts[i] + n] = _geodesic(ring, moves, neighbour, step_length, n)
+
+
+@njit(cache=True, nogil=True)
+def _geodesic(sources, moves, neighbour, step_length, n):  # pragma: no cover - compiled
+    """Exact 8-connected shortest distances from any source cell (Dijkstra, multi-source).
+
+    With only two edge lengths, two first-in first-out queues replace the heap: a queue filled
+    in the order nodes are settled stays sorted, so taking the smaller head settles nodes in
+    increasing distance, as Dijkstra does, in linear time. Every node's distance is the same
+    float sum a heap-based Dijkstra computes (the minimum over its settled neighbours).
+    """
+    dist = np.full(n, np.inf)
+    done = np.zeros(n, dtype=np.bool_)
+    queue = np.empty((2, 4 * n + sources.size), dtype=np.int64)
+    key = np.empty((2, 4 * n + sources.size))
+    head = np.zeros(2, dtype=np.int64)
+    tail = np.zeros(2, dtype=np.int64)
+    for s in sources:
+        if dist[s] > 0.0:
+            dist[s] = 0.0
+            queue[0, tail[0]] = s
+            key[0, tail[0]] = 0.0
+            tail[0] += 1
+    while head[0] < tail[0] or head[1] < tail[1]:
+        if head[1] >= tail[1] or (head[0] < tail[0] and key[0, head[0]] <= key[1, head[1]]):
+            which = 0
+        else:
+            which = 1
+        u = queue[which, head[which]]
+        head[which] += 1
+        if done[u]:
+            continue
+        done[u] = True
+        here = dist[u]
+        for k in range(8):
+            if moves[u, k]:
+                v = neighbour[u, k]
+                candidate = here + step_length[k]
+                if candidate < dist[v]:
+                    dist[v] = candidate
+                    lane = 0 if k < 4 else 1
+                    queue[lane, tail[lane]] = v
+                    key[lane, tail[lane]] = candidate
+                    tail[lane] += 1
+    out = np.empty(n, dtype=np.float32)
+    for i in range(n):
+        out[i] = dist[i] if done[i] else np.inf
+    return out
+
+
+@njit(cache=True, nogil=True)
+def travel_row(fields, field_start, known, buildings, cell, nearest_passable, centres, centroids, radii, cell_size,
+               out):  # pragma: no cover - compiled
+    """Metres from one agent cell to each of `buildings`: by its field where `known` (per building),
+    else the straight line to the building's centroid less its radius (large worlds only). An
+    agent on a blocked cell is priced from the nearest passable one, plus one cell."""
+    start = nearest_passable[cell]
+    extra = 0.0 if start == cell else cell_size
+    for t in range(buildings.size):
+        b = buildings[t]
+        if known[b]:
+            out[t] = fields[field_start[b] + start] + extra
+        else:
+            dx = centres[start, 0] - centroids[b, 0]
+            dy = centres[start, 1] - centroids[b, 1]
+            out[t] = max(math.sqrt(dx * dx + dy * dy) - radii[b], 0.0) + extra
+
+
+@njit(cache=True, nogil=True)
+def next_waypoint(fields, start, cell, moves, neighbour, step_length, nearest_passable, centres):  # pragma: no cover
+    """The next cell centre (x, y) down the field at fields[start:] from `cell`, and whether the
+    agent has arrived (its cell is on the ring). Off the field or boxed in: the nearest passable cell."""
+    arrived = fields[start + cell] == 0.0
+    best, best_cost = -1, np.inf
+    for k in range(8):
+        if moves[cell, k]:
+            cost = fields[start + neighbour[cell, k]] + step_length[k]
+            if cost < best_cost:
+                best, best_cost = k, cost
+    nxt = neighbour[cell, best] if best >= 0 and best_cost < np.inf else nearest_passable[cell]
+    return centres[nxt, 0], centres[nxt, 1], arrived

@@ -28,7 +28,8 @@ import numpy as np
 
 from plumbing.inputs import InputError, atomic_write_text, short_repr, short_text, strict_json
 
-TrialFunction = Callable[[int, int, Any], dict]
+# Runs a batch of trials: (trial indices, their seeds, spec) -> one row per trial.
+TrialFunction = Callable[[list[int], list[int], Any], list[dict]]
 
 
 def trial_seeds(seed: int, trials: int) -> list[int]:
@@ -180,25 +181,32 @@ class TrialRunner:
         if executor == "dask":
             self._client, self._cluster = _dask_client(scheduler, self.workers)
 
-    def run(self, trial: TrialFunction, spec: Any, seeds: list[int], missing: list[int]) -> Iterator[dict]:
-        """Yield the rows of the `missing` trials as they finish."""
+    def run(self, trials: TrialFunction, spec: Any, seeds: list[int], missing: list[int],
+            batch_size: int = 1) -> Iterator[dict]:
+        """Yield the rows of the `missing` trials as their batches finish.
+
+        Trials go to the workers in batches of at most `batch_size` (a batch steps its episodes
+        in lockstep), never fewer batches than workers while there are trials for them.
+        """
         if not missing:
             return
+        size = max(1, min(batch_size, -(-len(missing) // self.workers)))
+        batches = [missing[i:i + size] for i in range(0, len(missing), size)]
         if self._client is not None:
-            yield from _run_dask(self._client, self.scheduler, trial, spec, seeds, missing)
+            yield from _run_dask(self._client, self.scheduler, trials, spec, seeds, batches)
             return
-        if self.workers == 1 or len(missing) == 1:
-            for index in missing:
-                yield trial(index, seeds[index], spec)
+        if self.workers == 1 or len(batches) == 1:
+            for batch in batches:
+                yield from trials(batch, [seeds[i] for i in batch], spec)
             return
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
-        with ProcessPoolExecutor(max_workers=min(self.workers, len(missing)), initializer=_die_with_parent,
+        with ProcessPoolExecutor(max_workers=min(self.workers, len(batches)), initializer=_die_with_parent,
                                  initargs=(os.getpid(),)) as pool:
-            futures = [pool.submit(trial, index, seeds[index], spec) for index in missing]
+            futures = [pool.submit(trials, batch, [seeds[i] for i in batch], spec) for batch in batches]
             try:
                 for future in as_completed(futures):
-                    yield future.result()
+                    yield from future.result()
             finally:
                 for future in futures:
                     future.cancel()
@@ -255,13 +263,13 @@ def _dask_client(scheduler: str | None, workers: int):
 _LOST_AFTER = 60.0  # seconds without a scheduler before the batch gives up
 
 
-def _run_dask(client, scheduler: str | None, trial: TrialFunction, spec: Any, seeds: list[int],
-              missing: list[int]) -> Iterator[dict]:
-    """Submit one task per trial (a lost worker costs one trial's work: Dask runs it again
-    elsewhere) and yield rows as they finish; a lost scheduler is a SchedulerError."""
+def _run_dask(client, scheduler: str | None, trials: TrialFunction, spec: Any, seeds: list[int],
+              batches: list[list[int]]) -> Iterator[dict]:
+    """Submit one task per batch of trials (a lost worker costs one batch's work: Dask runs it
+    again elsewhere) and yield rows as they finish; a lost scheduler is a SchedulerError."""
     from dask.distributed import wait
 
-    pending = {client.submit(trial, index, seeds[index], spec, pure=False) for index in missing}
+    pending = {client.submit(trials, batch, [seeds[i] for i in batch], spec, pure=False) for batch in batches}
     lost_since = None
     try:
         while pending:
@@ -271,7 +279,7 @@ def _run_dask(client, scheduler: str | None, trial: TrialFunction, spec: Any, se
                 done = set()
             finished = [f for f in done if f.status == "finished"]
             for future in finished:
-                yield future.result()
+                yield from future.result()
             failed = [f for f in done if f.status == "error"]
             if failed:
                 failed[0].result()  # the trial's own exception: a bug, not a fault of the cluster

@@ -13,6 +13,7 @@ task just closed, which makes the auction O(agents x tasks) in the common case.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from market.assignment import UNASSIGNED, Assignment
 
@@ -46,55 +47,78 @@ def sequential_auction(profits: np.ndarray, capacity: int | np.ndarray = 1) -> A
         remaining = np.broadcast_to(np.asarray(capacity, dtype=np.int64), (n_tasks,)).copy()
         if (remaining < 0).any():
             raise ValueError("capacity must be non-negative")
+    task_of_agent = np.empty(n_agents, dtype=np.int64)
+    total = auction_into(np.ascontiguousarray(profits), remaining, task_of_agent)
+    return Assignment(task_of_agent, float(total))
+
+
+@njit(cache=True, nogil=True)
+def auction_into(profits, remaining, task_of_agent):  # pragma: no cover - compiled
+    """The auction on a finite-or--inf (agents x tasks) matrix, compiled, for callers that run many
+    (one per episode of a batch). Writes each agent's task column (or -1) into task_of_agent,
+    consumes `remaining` (capacity per task) and returns the total profit awarded."""
+    task_of_agent[:] = UNASSIGNED
+    if profits.size == 0:
+        return 0.0
     if profits.size <= _SORTED_UP_TO:
-        return _auction_sorted(profits, remaining)
-    return _auction_rowwise(profits, remaining)
+        return _auction_sorted(profits, remaining, task_of_agent)
+    return _auction_rowwise(profits, remaining, task_of_agent)
 
 
-def _auction_sorted(profits: np.ndarray, remaining: np.ndarray) -> Assignment:
+@njit(cache=True, nogil=True)
+def _auction_sorted(profits, remaining, task_of_agent):  # pragma: no cover - compiled
     n_agents, n_tasks = profits.shape
     flat = profits.ravel()
-    order = np.argsort(-flat, kind="stable")  # stable: equal profits keep row-major order
-    order = order[flat[order] > -np.inf]
-    task_of_agent = [UNASSIGNED] * n_agents
-    capacity = remaining.tolist()
+    order = np.argsort(-flat, kind="mergesort")  # stable: equal profits keep row-major order
     total, left = 0.0, n_agents
-    for pair in order.tolist():
-        agent, task = divmod(pair, n_tasks)
-        if task_of_agent[agent] != UNASSIGNED or capacity[task] == 0:
+    for pair in order:
+        if flat[pair] == -np.inf:
+            break
+        agent, task = pair // n_tasks, pair % n_tasks
+        if task_of_agent[agent] != UNASSIGNED or remaining[task] == 0:
             continue
         task_of_agent[agent] = task
-        capacity[task] -= 1
+        remaining[task] -= 1
         total += flat[pair]
         left -= 1
         if left == 0:
             break
-    return Assignment(np.array(task_of_agent, dtype=np.int64), float(total))
+    return total
 
 
-def _auction_rowwise(profits: np.ndarray, remaining: np.ndarray) -> Assignment:
-    n_agents = profits.shape[0]
-    task_of_agent = np.full(n_agents, UNASSIGNED, dtype=np.int64)
-    open_profits = profits.copy()
-    open_profits[:, remaining == 0] = -np.inf
-    best_task = np.argmax(open_profits, axis=1)
-    best_profit = open_profits[np.arange(n_agents), best_task]
+@njit(cache=True, nogil=True)
+def _auction_rowwise(profits, remaining, task_of_agent):  # pragma: no cover - compiled
+    """Keeps every agent's best open task; after an award re-prices only the agents whose best
+    task just closed, which makes the auction O(agents x tasks) in the common case."""
+    n_agents, n_tasks = profits.shape
+    best_task = np.empty(n_agents, dtype=np.int64)
+    best_profit = np.empty(n_agents)
+    for agent in range(n_agents):
+        best_task[agent], best_profit[agent] = _best_open(profits[agent], remaining)
     total = 0.0
     for _ in range(n_agents):
         agent = int(np.argmax(best_profit))
         profit = best_profit[agent]
         if profit == -np.inf:
             break
-        task = int(best_task[agent])
+        task = best_task[agent]
         task_of_agent[agent] = task
-        total += float(profit)
+        total += profit
         best_profit[agent] = -np.inf
         remaining[task] -= 1
         if remaining[task] == 0:
-            open_profits[:, task] = -np.inf
-            stale = np.flatnonzero((best_task == task) & (task_of_agent == UNASSIGNED))
-            if stale.size:
-                rows = open_profits[stale]
-                best_task[stale] = np.argmax(rows, axis=1)
-                best_profit[stale] = rows[np.arange(stale.size), best_task[stale]]
-    return Assignment(task_of_agent, total)
+            for other in range(n_agents):
+                if best_task[other] == task and task_of_agent[other] == UNASSIGNED:
+                    best_task[other], best_profit[other] = _best_open(profits[other], remaining)
+    return total
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _best_open(row, remaining):  # pragma: no cover - compiled
+    """The first task of highest profit among those with capacity left (-inf if none)."""
+    best, value = 0, -np.inf
+    found = False
+    for task in range(row.size):
+        if remaining[task] > 0 and (not found or row[task] > value):
+            best, value, found = task, row[task], True
+    return best, value

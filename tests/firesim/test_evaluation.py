@@ -3,7 +3,7 @@ import os
 
 import pytest
 
-from firesim.evaluation import FireTrialSpec, compare, fire_trial, record_trial
+from firesim.evaluation import FireTrialSpec, compare, fire_trials, record_trial
 from firesim.simulation import SimConfig, make_simulation, run_episode
 from learner.evaluation import read_rows, trial_seeds
 from plumbing.inputs import InputError
@@ -17,7 +17,7 @@ def rows_of(folder):
 
 def test_a_trial_is_both_policies_on_the_same_episode():
     seed = trial_seeds(3, 1)[0]
-    row = fire_trial(0, seed, FireTrialSpec("default", "default", ticks=80))
+    [row] = fire_trials([0], [seed], FireTrialSpec("default", "default", ticks=80))
     assert row["policy"] == row["baseline"]  # same world, same streams: identical runs
     alone = run_episode(make_simulation(seed, SimConfig()), 80)
     assert row["policy"] == alone  # `firesim run --seed SEED` replays the trial

@@ -3,9 +3,9 @@ from dataclasses import replace
 import numpy as np
 
 from firesim.demos import bundled_path, load_demos
-from firesim.expert import Expert
+from firesim.expert import Expert, Situation
 from firesim.expert_demos import expert_demonstrations
-from firesim.simulation import SimConfig, Simulation
+from firesim.simulation import SimConfig, Simulation, WorldModel
 from market import UNASSIGNED
 
 
@@ -16,34 +16,40 @@ def scene_simulation(name: str) -> Simulation:
                                   fires=tuple(b.id for b, on in zip(scene.world.buildings, scene.burning, strict=True)
                                               if on))
     config = SimConfig(n_agents=len(scene.agents))
-    return Simulation(world, config, np.random.default_rng(0), np.random.default_rng(1)), demo
+    return Simulation(WorldModel(world, config), 0), demo
 
 
 def ignite(sim: Simulation, building: int) -> None:
-    intensity = sim.fire_state.intensity.copy()
+    intensity = sim.state.intensity.copy()
     intensity[sim.fire_grid.first_cell[building]] = sim.config.fire.ignition_intensity
-    sim.fire_state = replace(sim.fire_state, intensity=intensity)
-    sim.burning = sim.burning.copy()
-    sim.burning[building] = True
+    burning = sim.state.burning.copy()
+    burning[building] = True
+    sim.state = replace(sim.state, intensity=intensity, burning=burning)
+
+
+def plan(expert: Expert, sim: Simulation) -> np.ndarray:
+    return expert.plan(Situation.of(sim.layout, sim.state, 0))
 
 
 def test_the_expert_drives_past_an_established_isolated_fire_to_save_a_block():
     sim, demo = scene_simulation("far-cluster-beats-near-isolated")
     lone, corner = 0, 1
-    sim.fire_state = replace(sim.fire_state, intensity=np.where(sim.fire_grid.building_of_cell == corner, 0.0,
-                                                                 sim.fire_state.intensity))
+    intensity = np.where(sim.fire_grid.building_of_cell == corner, 0.0, sim.state.intensity)
+    burning = sim.state.burning.copy()
+    burning[corner] = False
+    sim.state = replace(sim.state, intensity=intensity, burning=burning)
     for _ in range(40):  # the lone house burns unattended for 40 s ...
         sim.step(targets=np.array([UNASSIGNED]))
     ignite(sim, corner)  # ... then the block's corner catches fire
     expert = Expert()
-    assert expert.plan(sim).tolist() == [corner] == demo.allocation.tolist()
+    assert plan(expert, sim).tolist() == [corner] == demo.allocation.tolist()
     assert expert.last_default.tolist() == [lone]  # the market would go to the near fire
 
 
 def test_the_expert_saves_a_fresh_near_fire_before_a_far_one():
     # Both fires just started: putting out the near one takes seconds, then the crew moves on.
     sim, _ = scene_simulation("far-cluster-beats-near-isolated")
-    assert Expert().plan(sim).tolist() == [0]
+    assert plan(Expert(), sim).tolist() == [0]
 
 
 def test_expert_demonstrations_are_where_it_differs_from_the_market():
@@ -57,8 +63,8 @@ def test_expert_demonstrations_are_where_it_differs_from_the_market():
 def test_the_expert_is_deterministic():
     def episode():
         expert = Expert()
-        sim = Simulation(__import__("firesim.world", fromlist=["generate_world"]).generate_world(
-            18, np.random.default_rng(3)), SimConfig(), np.random.default_rng(4), np.random.default_rng(5), expert)
+        world = __import__("firesim.world", fromlist=["generate_world"]).generate_world(18, np.random.default_rng(3))
+        sim = Simulation(WorldModel(world, SimConfig()), 4, expert)
         for _ in range(80):
             sim.step()
         return sim.value_remaining, sim.positions.copy()

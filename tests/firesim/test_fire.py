@@ -163,27 +163,54 @@ def test_a_batch_of_fires_steps_row_for_row_as_each_alone_draw_for_draw():
     for _ in range(120):
         single = [firemodel.fire_step(s, fire_grid, params, r, suppression) for s, r in zip(single, rngs, strict=True)]
         draws = np.stack([r.random(fire_grid.n_cells) for r in batch_rngs])
-        fuel, intensity = advance(fuel, intensity, fire_grid.kernel, params, draws, suppression)
+        fuel, intensity = advance(fuel, intensity, fire_grid, params, draws, suppression)
     for row, state in enumerate(single):
         np.testing.assert_array_equal(fuel[row], state.fuel)  # bit for bit, not approximately
         np.testing.assert_array_equal(intensity[row], state.intensity)
     assert (intensity > 0).any()  # the fires were alive: the comparison meant something
 
 
-def test_the_experts_rollout_uses_the_environments_fire_step(monkeypatch):
-    import firesim.fire as firemodel
-    from firesim.expert import Expert
-    from firesim.simulation import SimConfig, make_simulation
+def test_lockstep_columns_are_each_cell_update_alone():
+    from firesim.fire import advance_cells, advance_rows, update_constants
 
-    calls = []
-    real = firemodel.advance
+    _, fg = fire_grid_of(calibration_world())
+    rng = np.random.default_rng(3)
+    n, rows = fg.n_cells, 7
+    fuel = np.where(rng.random((n, rows)) < 0.1, 0.0, rng.random((n, rows)))
+    intensity = np.where(rng.random((n, rows)) < 0.2, rng.random((n, rows)), 0.0)
+    draws, suppression = rng.random((n, rows)), np.where(rng.random((n, rows)) < 0.3, 0.07, 0.0)
+    constants = update_constants(PARAMS, 1.0)
+    k = fg.kernel
+    new_fuel, new_intensity, heat = np.empty((n, rows)), np.empty((n, rows)), np.empty((n, rows))
+    advance_rows(fuel, intensity, k.indptr, k.indices, k.data, draws, suppression, constants, new_fuel,
+                 new_intensity, heat)
+    for r in range(rows):
+        one_fuel, one_intensity = np.empty(n), np.empty(n)
+        advance_cells(fuel[:, r].copy(), intensity[:, r].copy(), k.indptr, k.indices, k.data, draws[:, r].copy(),
+                      suppression[:, r].copy(), constants, one_fuel, one_intensity, np.empty(n))
+        np.testing.assert_array_equal(new_fuel[:, r], one_fuel)
+        np.testing.assert_array_equal(new_intensity[:, r], one_intensity)
 
-    def spy(*args, **kwargs):
-        calls.append(args[1].shape)
-        return real(*args, **kwargs)
 
-    monkeypatch.setattr(firemodel, "advance", spy)
-    sim = make_simulation(4, SimConfig(), policy=Expert())
-    for _ in range(3):
-        sim.step()
-    assert any(len(shape) == 2 for shape in calls)  # batched futures went through the same function
+def test_the_update_is_the_sparse_product_model_exactly():
+    """The compiled update against the model written with whole-array numpy (DESIGN §4)."""
+    _, fg = fire_grid_of(calibration_world())
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        fuel = np.where(rng.random(fg.n_cells) < 0.1, 0.0, rng.random(fg.n_cells))
+        intensity = np.where(rng.random(fg.n_cells) < 0.3, rng.random(fg.n_cells), 0.0)
+        draws = rng.random(fg.n_cells)
+        suppression = np.where(rng.random(fg.n_cells) < 0.2, 0.14, 0.0)
+        burning = intensity > 0
+        heat = fg.kernel @ intensity
+        grown = np.minimum(intensity + PARAMS.growth, 1.0) - suppression
+        want_intensity = np.where(burning, grown, 0.0)
+        want_fuel = fuel - PARAMS.burn_rate * intensity
+        spent = want_fuel <= 0
+        want_fuel[spent] = 0.0
+        want_intensity[spent | (want_intensity < 0)] = 0.0
+        ignites = ~burning & (fuel > 0) & (draws < -np.expm1(-PARAMS.ignition * heat))
+        want_intensity[ignites] = PARAMS.ignition_intensity
+        got_fuel, got_intensity = firemodel.advance(fuel, intensity, fg, PARAMS, draws, suppression)
+        np.testing.assert_array_equal(got_fuel, want_fuel)
+        np.testing.assert_array_equal(got_intensity, want_intensity)

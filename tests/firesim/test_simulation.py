@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import shapely
 
-from firesim.simulation import SimConfig, Simulation, make_simulation, run_episode
+from firesim.simulation import SimConfig, Simulation, WorldModel, make_simulation, run_episode
 from firesim.world import World
 from market import UNASSIGNED
 
@@ -13,7 +13,7 @@ from .conftest import box
 
 def sim_in(world: World, n_agents: int = 1, seed: int = 0, **config) -> Simulation:
     cfg = replace(SimConfig(), n_agents=n_agents, **config)
-    return Simulation(world, cfg, np.random.default_rng(seed), np.random.default_rng(seed + 1))
+    return Simulation(WorldModel(world, cfg), seed)
 
 
 def test_same_seed_same_episode_and_different_seeds_differ():
@@ -73,14 +73,14 @@ def test_agents_collide_with_each_other():
 def test_default_policy_sends_each_agent_to_the_nearest_fire(two_houses_world):
     world = replace(two_houses_world, fires=("west", "east"), agent_starts=np.array([[70.0, 50.0], [35.0, 50.0]]))
     sim = sim_in(world, n_agents=2)
-    targets = sim.allocate()
+    targets = sim.decide()
     assert targets.tolist() == [1, 0]  # agent 0 near east, agent 1 near west
 
 
 def test_a_fire_beats_any_intact_building_for_the_default(two_houses_world):
     world = replace(two_houses_world, fires=("east",), agent_starts=np.array([[22.0, 40.0]]))
     sim = sim_in(world)
-    assert sim.allocate().tolist() == [1]  # the far fire, not the intact house next door
+    assert sim.decide().tolist() == [1]  # the far fire, not the intact house next door
 
 
 def test_responders_at_a_burning_building_save_it(two_houses_world):

@@ -107,10 +107,12 @@ def test_both_auction_methods_agree_ties_included(shape, seed):
     profits = rng.integers(0, 5, size=shape).astype(float)  # many ties
     profits[rng.random(shape) < 0.1] = -np.inf
     capacity = rng.integers(1, 3, size=shape[1])
-    a = _auction_sorted(profits, capacity.copy())
-    b = _auction_rowwise(profits, capacity.copy())
-    np.testing.assert_array_equal(a.task_of_agent, b.task_of_agent)
-    assert a.total_profit == pytest.approx(b.total_profit)
+    a, b = np.empty(shape[0], np.int64), np.empty(shape[0], np.int64)
+    a[:] = b[:] = -1
+    total_a = _auction_sorted(profits, capacity.copy(), a)
+    total_b = _auction_rowwise(profits, capacity.copy(), b)
+    np.testing.assert_array_equal(a, b)
+    assert total_a == pytest.approx(total_b)
 
 
 @given(profit_matrices())
