@@ -99,12 +99,12 @@ class WorldModel:
             raise WorldError(f"the world has room for {free.size} responders (free cells clear of every wall), "
                              f"not {len(points)}")
         centres = self.grid.centres(free)
-        taken: set[int] = set()
+        taken = np.zeros(len(free), dtype=bool)
         snapped = []
         for p in points:
-            order = np.argsort(((centres - p) ** 2).sum(axis=1), kind="stable")
-            choice = next(int(i) for i in order if int(i) not in taken)
-            taken.add(choice)
+            distance = np.where(taken, np.inf, ((centres - p) ** 2).sum(axis=1))
+            choice = int(np.argmin(distance))  # the nearest free cell, the lowest index among equals
+            taken[choice] = True
             inside_cell = np.abs(p - centres[choice]).max() < self.grid.cell / 2
             snapped.append(p if inside_cell else centres[choice])
         return np.array(snapped, dtype=float)
@@ -268,6 +268,7 @@ class BatchState:
     positions: np.ndarray  # (E, A, 2) metres
     targets: np.ndarray  # (E, A) building each responder heads for, or -1
     working: np.ndarray  # (E, A) on the working ring of its (burning) target
+    resting: np.ndarray  # (E,) the episode's pymunk space is at a fixed point (bodies stood still, did not move)
     asked: np.ndarray  # per building: the episode prices it by its exact field (always, in small worlds)
     previous_burning: np.ndarray  # before the last tick, for its events
     previous_health: np.ndarray
@@ -307,7 +308,8 @@ def reset(layout: Layout, seeds: Sequence[int | np.random.SeedSequence]) -> Batc
     none = np.empty(0, dtype=np.int64)
     targets = np.full((layout.n_episodes, config.n_agents), UNASSIGNED, dtype=np.int64)
     return BatchState(0, fuel_all, intensity_all, health, burning, np.stack(positions).reshape(-1, config.n_agents, 2),
-                      targets, np.zeros(targets.shape, dtype=bool), np.concatenate(asked), np.zeros_like(burning),
+                      targets, np.zeros(targets.shape, dtype=bool), np.zeros(layout.n_episodes, dtype=bool),
+                      np.concatenate(asked), np.zeros_like(burning),
                       health, targets, (none,) * layout.n_episodes, tuple(s.fire for s in streams),
                       tuple(s.aftershocks for s in streams), tuple(bodies))
 
@@ -328,11 +330,18 @@ def step(layout: Layout, state: BatchState, targets: np.ndarray) -> BatchState:
     positions = state.positions.copy()
     velocities = np.zeros(positions.shape)
     arrived = np.zeros(targets.shape, dtype=bool)
+    resting = state.resting.copy()
     sub_dt = config.dt / config.substeps
     for _ in range(config.substeps):
         _steer(arrays, layout.world_of, positions, targets, heading, config.agent_speed, velocities, arrived)
-        for e, body in enumerate(state.bodies):
-            positions[e] = body.step(velocities[e], sub_dt)
+        still = ~velocities.any(axis=(1, 2))
+        before = positions.copy()
+        # A space whose bodies were all told to stand and did not move in its last step is at a
+        # fixed point (no contact pushes anything): it is not stepped again while they stand, so
+        # responders at work cost nothing. The rule reads only the episode, never its batch.
+        for e in np.flatnonzero(~(still & resting)):
+            positions[e] = state.bodies[e].step(velocities[e], sub_dt)
+        resting = still & (resting | (positions == before).all(axis=(1, 2)))
     working = heading & arrived
     fuel, intensity = np.empty_like(state.fuel), np.empty_like(state.intensity)
     health, burning = np.empty_like(state.health), np.empty_like(state.burning)
@@ -342,11 +351,14 @@ def step(layout: Layout, state: BatchState, targets: np.ndarray) -> BatchState:
     _burn(arrays, layout.world_of, layout.episode_c_start, layout.episode_b_start, episodes, state.fuel,
           state.intensity, draws, targets, working, config.fire.suppression,
           firemodel.update_constants(config.fire, config.dt), fuel, intensity, health, burning)
-    struck = tuple(_aftershocks(layout, e, state.aftershock_rngs[e], fuel, intensity, burning)
-                   for e in range(layout.n_episodes))
+    rate, none = config.fire.aftershock_rate * config.dt, np.empty(0, dtype=np.int64)
+    counts = [rng.poisson(rate) for rng in state.aftershock_rngs]
+    struck = tuple(_aftershocks(layout, e, count, state.aftershock_rngs[e], fuel, intensity, burning) if count else none
+                   for e, count in enumerate(counts))
     return replace(state, tick=state.tick + 1, fuel=fuel, intensity=intensity, health=health, burning=burning,
-                   positions=positions, targets=targets, working=working, previous_burning=state.burning,
-                   previous_health=state.health, previous_targets=state.targets, struck=struck)
+                   positions=positions, targets=targets, working=working, resting=resting,
+                   previous_burning=state.burning, previous_health=state.health, previous_targets=state.targets,
+                   struck=struck)
 
 
 def value_remaining(layout: Layout, state: BatchState, episode: int) -> float:
@@ -355,17 +367,15 @@ def value_remaining(layout: Layout, state: BatchState, episode: int) -> float:
     return float((sizes * state.health[layout.buildings(episode)]).sum() / sizes.sum())
 
 
-def _aftershocks(layout: Layout, episode: int, rng: np.random.Generator, fuel: np.ndarray, intensity: np.ndarray,
-                 burning: np.ndarray) -> np.ndarray:
-    """Ignite where this tick's aftershocks strike (a Poisson process); returns the struck buildings.
+def _aftershocks(layout: Layout, episode: int, count: int, rng: np.random.Generator, fuel: np.ndarray,
+                 intensity: np.ndarray, burning: np.ndarray) -> np.ndarray:
+    """Ignite where this tick's `count` aftershocks strike (a Poisson process, counted from the
+    same stream); returns the struck buildings.
 
     The strike positions are drawn whatever the state, so two runs sharing the aftershock
     stream meet the same aftershocks; a strike on a burnt or burning cell does nothing.
     """
     params, fire_grid = layout.config.fire, layout.model(episode).fire_grid
-    count = rng.poisson(params.aftershock_rate * layout.config.dt)
-    if count == 0:
-        return np.empty(0, dtype=np.int64)
     buildings = rng.integers(fire_grid.n_buildings, size=count)
     offsets = (rng.random(count) * fire_grid.cell_count[buildings]).astype(np.int64)
     cells = layout.episode_c_start[episode] + fire_grid.first_cell[buildings] + offsets

@@ -153,9 +153,15 @@ def advance_cells(fuel, intensity, indptr, indices, weights, draws, suppression,
         if level > 0.0:
             for k in range(indptr[j], indptr[j + 1]):
                 heat[indices[k]] += weights[k] * level
+    maybe = 0
     for i in range(n):
-        new_fuel[i], new_intensity[i] = _cell_update(fuel[i], intensity[i], heat[i], draws[i], suppression[i],
-                                                     constants)
+        new_fuel[i], new_intensity[i], ignitable = _burn_cell(fuel[i], intensity[i], heat[i], draws[i],
+                                                              suppression[i], constants)
+        maybe += ignitable
+    if maybe:
+        for i in range(n):
+            if _ignites(fuel[i], intensity[i], heat[i], draws[i], constants):
+                new_intensity[i] = constants[4]
 
 
 @njit(cache=True, nogil=True)
@@ -181,31 +187,41 @@ def advance_rows(fuel, intensity, indptr, indices, weights, draws, suppression, 
                 target, weight = heat[indices[k]], weights[k]
                 for r in range(rows):
                     target[r] += weight * source[r]
+    maybe = 0
     for i in range(n):
         for r in range(rows):
-            new_fuel[i, r], new_intensity[i, r] = _cell_update(fuel[i, r], intensity[i, r], heat[i, r], draws[i, r],
-                                                               suppression[i, r], constants)
+            new_fuel[i, r], new_intensity[i, r], ignitable = _burn_cell(fuel[i, r], intensity[i, r], heat[i, r],
+                                                                        draws[i, r], suppression[i, r], constants)
+            maybe += ignitable
+    if maybe:
+        for i in range(n):
+            for r in range(rows):
+                if _ignites(fuel[i, r], intensity[i, r], heat[i, r], draws[i, r], constants):
+                    new_intensity[i, r] = constants[4]
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _cell_update(fuel, level, heat, draw, suppression, constants):  # pragma: no cover - compiled
-    """(fuel, intensity) of one cell after dt: growth less suppression, burning fuel, ignition by heat."""
-    growth_dt, burn_rate, ignition, dt, ignition_intensity = (constants[0], constants[1], constants[2],
-                                                              constants[3], constants[4])
+def _burn_cell(fuel, level, heat, draw, suppression, constants):  # pragma: no cover - compiled
+    """(fuel, intensity) of one cell after dt before ignition (growth less suppression, burning
+    fuel), and whether it may ignite: a cell with fuel, not burning, whose draw is below its
+    hazard h (1 - exp(-h) < h and expm1 is faithfully rounded, so any other draw fails the
+    test; branch-free, so the loop over cells vectorises)."""
+    growth_dt, burn_rate, ignition, dt = constants[0], constants[1], constants[2], constants[3]
     burning = level > 0.0
     grown = min(level + growth_dt, 1.0) - suppression * dt
     left = fuel - burn_rate * level * dt
     spent = left <= 0.0
     after = grown if burning else 0.0
-    if spent or after < 0.0:
-        after = 0.0
-    if not burning and fuel > 0.0:
-        hazard = ignition * heat * dt
-        # 1 - exp(-h) < h, and expm1 is faithfully rounded, so a draw >= h never ignites: the
-        # cheap test settles most cells (all unheated ones) without the exponential
-        if draw < hazard and draw < -math.expm1(-hazard):
-            after = ignition_intensity
-    return (0.0 if spent else left), after
+    after = 0.0 if spent or after < 0.0 else after
+    ignitable = (not burning) and fuel > 0.0 and draw < ignition * heat * dt
+    return (0.0 if spent else left), after, ignitable
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _ignites(fuel, level, heat, draw, constants):  # pragma: no cover - compiled
+    """The ignition test: an unburnt cell with fuel catches with probability 1 - exp(-h)."""
+    hazard = constants[2] * heat * constants[3]
+    return not level > 0.0 and fuel > 0.0 and draw < hazard and draw < -math.expm1(-hazard)
 
 
 def aftershocks(state: FireState, fire_grid: FireGrid, params: FireParams, rng: np.random.Generator,

@@ -3,8 +3,8 @@
 Each episode has its own pymunk Space, so an episode run in a batch is the same, bit for bit,
 as the episode run alone (a shared space would order contacts, and round coordinates,
 differently). Stepping many small spaces is then bound by the calls into pymunk, so the
-velocities and positions of all bodies pass through pymunk's batch arrays in one call each,
-and a space whose bodies all stand still is not stepped (see `step`).
+velocities and positions of all bodies pass through pymunk's batch arrays in one call each
+(and the environment does not step a space whose bodies all stand still).
 """
 
 from __future__ import annotations
@@ -51,28 +51,15 @@ class ResponderPhysics:
             self.space.add(body, shape)
             self.bodies.append(body)
         self._channel = _BatchChannel(self.space, self.bodies)
-        self.resting = False  # did the last step leave every body where it was, at zero velocity?
 
     def positions(self) -> np.ndarray:
         return self._channel.positions().copy()
 
     def step(self, velocities: np.ndarray, dt: float) -> np.ndarray:
         """Set every body's velocity, advance dt, and return the (n, 2) positions (a view, valid
-        until the next step).
-
-        A space whose bodies were all commanded to stand still and did not move in its last
-        step is at a fixed point (no contact pushes anything), so it is not stepped again
-        while they stand: responders working on a fire cost nothing. The rule depends only on
-        the episode, never on its batch.
-        """
-        still = not velocities.any()
-        if still and self.resting:
-            return self._channel.positions()
-        before = self._channel.positions().copy() if still else None
+        until the next step)."""
         self._channel.step(velocities, dt)
-        after = self._channel.positions()
-        self.resting = still and np.array_equal(before, after)
-        return after
+        return self._channel.positions()
 
 
 class _BatchChannel:
