@@ -94,20 +94,42 @@ class WorldModel:
         return self._starts[n_agents]
 
     def _nearest_free(self, points: np.ndarray) -> np.ndarray:
-        free = np.flatnonzero(self.grid.passable.ravel())
-        if free.size < len(points):
-            raise WorldError(f"the world has room for {free.size} responders (free cells clear of every wall), "
+        passable = self.grid.passable.ravel()
+        free_count = int(passable.sum())
+        if free_count < len(points):
+            raise WorldError(f"the world has room for {free_count} responders (free cells clear of every wall), "
                              f"not {len(points)}")
-        centres = self.grid.centres(free)
-        taken = np.zeros(len(free), dtype=bool)
+        taken = np.zeros(passable.size, dtype=bool)
         snapped = []
         for p in points:
-            distance = np.where(taken, np.inf, ((centres - p) ** 2).sum(axis=1))
-            choice = int(np.argmin(distance))  # the nearest free cell, the lowest index among equals
+            choice = self._nearest_open_cell(p, passable & ~taken)
             taken[choice] = True
-            inside_cell = np.abs(p - centres[choice]).max() < self.grid.cell / 2
-            snapped.append(p if inside_cell else centres[choice])
+            centre = self.grid.centres(np.array([choice]))[0]
+            inside_cell = np.abs(p - centre).max() < self.grid.cell / 2
+            snapped.append(p if inside_cell else centre)
         return np.array(snapped, dtype=float)
+
+    def _nearest_open_cell(self, point: np.ndarray, open_cells: np.ndarray) -> int:
+        """The open cell whose centre is nearest the point (the lowest index among equals),
+        searched in growing windows: a best distance within the window's reach is the global best."""
+        rows, cols = self.grid.shape
+        cell = self.grid.cell
+        col, row = int(np.clip(point[0] // cell, 0, cols - 1)), int(np.clip(point[1] // cell, 0, rows - 1))
+        reach = 4
+        while True:
+            r0, r1 = max(row - reach, 0), min(row + reach + 1, rows)
+            c0, c1 = max(col - reach, 0), min(col + reach + 1, cols)
+            flat = (np.arange(r0, r1)[:, None] * cols + np.arange(c0, c1)[None, :]).ravel()
+            flat = flat[open_cells[flat]]
+            whole = r0 == 0 and c0 == 0 and r1 == rows and c1 == cols
+            if flat.size:
+                d2 = ((self.grid.centres(flat) - point) ** 2).sum(axis=1)
+                best = int(np.argmin(np.where(d2 == d2.min(), flat, np.iinfo(np.int64).max)))
+                if whole or d2[best] <= ((reach - 1) * cell) ** 2:
+                    return int(flat[best])
+            elif whole:
+                raise WorldError("the world has no free cell left for a responder")
+            reach *= 2
 
 
 class Arrays(NamedTuple):
@@ -170,7 +192,7 @@ class Layout:
         kernels = [m.fire_grid.kernel for m in self.models]
         self._field_parts = [m.navigation.fields[: m.navigation.known * m.grid.n_cells] for m in self.models]
         field_offset = _starts([p.size for p in self._field_parts])[:-1]
-        field_start = np.concatenate([np.where(m.navigation.field_start >= 0, m.navigation.field_start + offset, -1)
+        field_start = _joined([np.where(m.navigation.field_start >= 0, m.navigation.field_start + offset, -1)
                                       for m, offset in zip(self.models, field_offset, strict=True)])
         navs = [m.navigation for m in self.models]
         self.arrays = Arrays(
@@ -180,25 +202,25 @@ class Layout:
             cols=np.array([m.grid.shape[1] for m in self.models], dtype=np.int64),
             cell=np.array([m.grid.cell for m in self.models], dtype=np.float64),
             eager=np.array([nav.eager for nav in navs], dtype=np.bool_),
-            relative_size=np.concatenate([m.geometry.relative_size for m in self.models]),
-            first_cell=np.concatenate([m.fire_grid.first_cell for m in self.models]).astype(np.int64),
-            cell_count=np.concatenate([m.fire_grid.cell_count for m in self.models]).astype(np.int64),
-            centroid=np.concatenate([nav.centroids for nav in navs]).reshape(-1, 2),
-            radius=np.concatenate([nav.radii for nav in navs]),
-            field_start=field_start.astype(np.int64),
-            building_of_cell=np.concatenate([m.fire_grid.building_of_cell for m in self.models]).astype(np.int64),
-            k_indptr=np.concatenate([k.indptr for k in kernels]).astype(np.int64),
-            k_indices=np.concatenate([k.indices for k in kernels]).astype(np.int64),
-            k_weights=np.concatenate([k.data for k in kernels]),
+            relative_size=_joined([m.geometry.relative_size for m in self.models]),
+            first_cell=_joined([m.fire_grid.first_cell for m in self.models]).astype(np.int64, copy=False),
+            cell_count=_joined([m.fire_grid.cell_count for m in self.models]).astype(np.int64, copy=False),
+            centroid=_joined([nav.centroids for nav in navs]).reshape(-1, 2),
+            radius=_joined([nav.radii for nav in navs]),
+            field_start=field_start.astype(np.int64, copy=False),
+            building_of_cell=_joined([m.fire_grid.building_of_cell for m in self.models]).astype(np.int64, copy=False),
+            k_indptr=_joined([k.indptr for k in kernels]).astype(np.int64, copy=False),
+            k_indices=_joined([k.indices for k in kernels]).astype(np.int64, copy=False),
+            k_weights=_joined([k.data for k in kernels]),
             k_data_start=_starts([k.nnz for k in kernels])[:-1],
-            moves=np.concatenate([nav.moves for nav in navs]),
-            neighbour=np.concatenate([nav.neighbour for nav in navs]).astype(np.int64),
-            nearest_passable=np.concatenate([nav.nearest_passable for nav in navs]).astype(np.int64),
-            centres=np.concatenate([nav.centres for nav in navs]),
+            moves=_joined([nav.moves for nav in navs]),
+            neighbour=_joined([nav.neighbour for nav in navs]).astype(np.int64, copy=False),
+            nearest_passable=_joined([nav.nearest_passable for nav in navs]).astype(np.int64, copy=False),
+            centres=_joined([nav.centres for nav in navs]),
             step_length=np.stack([nav.step_length for nav in navs]),
-            gap=np.concatenate([m.geometry.gap.ravel() for m in self.models]),
-            blur=np.concatenate([m.geometry.blur.ravel() for m in self.models]),
-            fields=np.concatenate(self._field_parts) if self._field_parts else np.empty(0, np.float32),
+            gap=_joined([m.geometry.gap.ravel() for m in self.models]),
+            blur=_joined([m.geometry.blur.ravel() for m in self.models]),
+            fields=_joined(self._field_parts) if self._field_parts else np.empty(0, np.float32),
         )
         self._fields_used = self.arrays.fields.size
         episode_sizes = [sizes[w] for w in self.world_of]
@@ -303,13 +325,13 @@ def reset(layout: Layout, seeds: Sequence[int | np.random.SeedSequence]) -> Batc
         body = ResponderPhysics(model.world, starts, config.agent_radius, model.pieces)
         bodies.append(body)
         positions.append(body.positions())
-    fuel_all, intensity_all = np.concatenate(fuel), np.concatenate(intensity)
+    fuel_all, intensity_all = _joined(fuel), _joined(intensity)
     health, burning = _buildings_of(layout, fuel_all, intensity_all)
     none = np.empty(0, dtype=np.int64)
     targets = np.full((layout.n_episodes, config.n_agents), UNASSIGNED, dtype=np.int64)
     return BatchState(0, fuel_all, intensity_all, health, burning, np.stack(positions).reshape(-1, config.n_agents, 2),
                       targets, np.zeros(targets.shape, dtype=bool), np.zeros(layout.n_episodes, dtype=bool),
-                      np.concatenate(asked), np.zeros_like(burning),
+                      _joined(asked), np.zeros_like(burning),
                       health, targets, (none,) * layout.n_episodes, tuple(s.fire for s in streams),
                       tuple(s.aftershocks for s in streams), tuple(bodies))
 
@@ -395,6 +417,12 @@ def _buildings_of(layout: Layout, fuel: np.ndarray, intensity: np.ndarray) -> tu
         health[layout.buildings(e)] = firemodel.building_health(state, fire_grid)
         burning[layout.buildings(e)] = firemodel.building_burning(state, fire_grid)
     return health, burning
+
+
+def _joined(parts) -> np.ndarray:
+    """np.concatenate, without the copy when there is one part (a batch of one world)."""
+    parts = list(parts)
+    return np.ascontiguousarray(parts[0]) if len(parts) == 1 else np.concatenate(parts)
 
 
 def _starts(sizes: Sequence[int]) -> np.ndarray:
