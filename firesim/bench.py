@@ -13,32 +13,92 @@ from pathlib import Path
 
 import numpy as np
 
-from firesim.simulation import SimConfig, make_simulation
+from firesim import environment
+from firesim.batch import step_all
+from firesim.environment import EpisodeSeeds, Layout, SimConfig, WorldModel
+from firesim.expert import Expert
+from firesim.market_control import MarketController
+from firesim.simulation import Simulation, make_simulation
+from firesim.world import World, generate_world
 from market import optimal_assignment, sequential_auction
 
 
-def ticks_per_second(n_buildings: int, n_agents: int, ticks: int, seeds: range) -> float:
+def _paper_worlds(count: int, n_buildings: int = 18) -> list[World]:
+    return [generate_world(n_buildings, EpisodeSeeds.from_seed(seed).world) for seed in range(count)]
+
+
+def ticks_per_second(n_buildings: int, n_agents: int, ticks: int, seeds: range) -> tuple[float, float]:
+    """Running speed of single episodes once set up, and the mean set-up time (world, model, state) in seconds."""
     config = replace(SimConfig(), n_agents=n_agents)
-    total_ticks, total_time = 0, 0.0
+    total_ticks, total_time, setup = 0, 0.0, 0.0
     for seed in seeds:
+        start = time.perf_counter()
         sim = make_simulation(seed, config, n_buildings=n_buildings)
+        setup += time.perf_counter() - start
         start = time.perf_counter()
         for _ in range(ticks):
             sim.step()
         total_time += time.perf_counter() - start
         total_ticks += ticks
-    return total_ticks / total_time
+    return total_ticks / total_time, setup / len(seeds)
+
+
+def setup_ms(worlds: int = 20) -> float:
+    """Median milliseconds to set up a paper-scenario world already generated: grid, heat kernel,
+    every navigation field, geometry, walls, and the first state of an episode."""
+    config = SimConfig()
+    made = _paper_worlds(worlds + 1)
+    Simulation(WorldModel(made[0], config), 0)  # compiled code loaded once per process
+    times = []
+    for world in made[1:]:
+        start = time.perf_counter()
+        Simulation(WorldModel(world, config), 0)
+        times.append(time.perf_counter() - start)
+    return 1e3 * float(np.median(times))
+
+
+def batch_speed(episodes: int, ticks: int = 500) -> float:
+    """Episode-ticks per second of `episodes` paper-scenario episodes (each its own world) in
+    lockstep in one process, under the default market; set-up not counted."""
+    config = SimConfig()
+    layout = Layout([WorldModel(world, config) for world in _paper_worlds(episodes)])
+    controller = MarketController()
+    state = environment.reset(layout, list(range(episodes)))
+    plan = [(controller, np.arange(episodes))]
+    start = time.perf_counter()
+    for _ in range(ticks):
+        state = step_all(layout, state, plan)
+    return episodes * ticks / (time.perf_counter() - start)
+
+
+def expert_episode_seconds(seeds: range = range(100, 105)) -> float:
+    """Mean wall time of one 500-tick expert episode in the paper scenario (after a warm-up)."""
+    warm = make_simulation(0, replace(SimConfig(), ticks=20), policy=Expert())
+    for _ in range(20):
+        warm.step()
+    times = []
+    for seed in seeds:
+        sim = make_simulation(seed, SimConfig(), policy=Expert())
+        start = time.perf_counter()
+        for _ in range(500):
+            sim.step()
+        times.append(time.perf_counter() - start)
+    return float(np.mean(times))
 
 
 def tick_parts(ticks: int = 500, seeds: range = range(4)) -> dict[str, float]:
-    """Microseconds per tick spent in each part, over paper-scenario episodes."""
-    totals = {"features": 0.0, "market": 0.0, "physics": 0.0, "fire": 0.0}
+    """Microseconds per tick spent deciding (the market: pricing, features, auction) and stepping
+    (physics and fire), over paper-scenario episodes."""
+    totals = {"market": 0.0, "step": 0.0}
     for seed in seeds:
-        sim = make_simulation(seed, SimConfig(), profile=True)
+        sim = make_simulation(seed, SimConfig())
         for _ in range(ticks):
-            sim.step()
-        for part, seconds in sim.timings.items():
-            totals[part] += seconds
+            start = time.perf_counter()
+            targets = sim.decide()
+            middle = time.perf_counter()
+            sim.step(targets)
+            totals["market"] += middle - start
+            totals["step"] += time.perf_counter() - middle
     n = ticks * len(seeds)
     return {f"{part}_us": 1e6 * seconds / n for part, seconds in totals.items()}
 
@@ -100,11 +160,19 @@ def training_time() -> float:
 
 def run_bench(log: Callable[[str], None] | None = None) -> dict:
     say = log or (lambda _text: None)
-    say("paper scenario (18 buildings, 3 agents), headless, one process ...")
-    result: dict = {"ticks_per_s": ticks_per_second(18, 3, 500, range(4))}
-    say(f"  {result['ticks_per_s']:.0f} ticks/s")
+    say("paper scenario (18 buildings, 3 agents), one episode, headless ...")
+    make_simulation(0, SimConfig()).step()  # compiled code loaded once per process
+    result: dict = {"ticks_per_s": ticks_per_second(18, 3, 500, range(4))[0], "setup_ms": setup_ms()}
+    say(f"  {result['ticks_per_s']:.0f} ticks/s once set up; set-up {result['setup_ms']:.1f} ms per world")
     result.update(tick_parts())
-    say("  " + ", ".join(f"{k} {v:.1f}" for k, v in result.items() if k.endswith("_us")))
+    say("  per tick: " + ", ".join(f"{k} {v:.1f}" for k, v in result.items() if k.endswith("_us")))
+    result["batch"] = []
+    for episodes in (1, 10, 50, 200):
+        speed = batch_speed(episodes)
+        result["batch"].append({"episodes": episodes, "episode_ticks_per_s": speed})
+        say(f"  {episodes} episodes in lockstep: {speed:,.0f} episode-ticks/s")
+    result["expert_episode_s"] = expert_episode_seconds()
+    say(f"  expert episode (500 ticks): {result['expert_episode_s']:.2f} s")
     result["recording_us_per_tick"] = recording_cost()
     with tempfile.TemporaryDirectory() as folder:
         from firesim.learning import train_policy
@@ -123,10 +191,10 @@ def run_bench(log: Callable[[str], None] | None = None) -> dict:
     result["scale"] = []
     for buildings, agents, ticks in ((18, 3, 500), (120, 10, 200), (1000, 50, 100)):
         start = time.perf_counter()
-        tps = ticks_per_second(buildings, agents, ticks, range(1))
+        tps, setup = ticks_per_second(buildings, agents, ticks, range(1))
         wall = time.perf_counter() - start
-        result["scale"].append({"buildings": buildings, "agents": agents, "ticks_per_s": tps,
+        result["scale"].append({"buildings": buildings, "agents": agents, "ticks_per_s": tps, "setup_s": setup,
                                 "ticks": ticks, "wall_s_with_setup": wall})
-        say(f"scale {buildings} buildings x {agents} agents: {tps:.0f} ticks/s "
-            f"({ticks} ticks, {wall:.1f} s with set-up)")
+        say(f"scale {buildings} buildings x {agents} agents: {tps:,.0f} ticks/s running, set-up {setup:.2f} s "
+            f"({ticks} ticks, {wall:.1f} s in all)")
     return result

@@ -149,15 +149,18 @@ def features_into(tasks, burning, health, travel_time, relative_size, gap, blur,
             static[b, 1] = blurred / DENSITY_SCALE
         cached_count[0] = n
     n_agents = travel_time.shape[0]
+    task_health, task_intact = np.empty(n), np.empty(n)
+    for j in range(n):
+        other = tasks[j]
+        task_health[j] = health[other]
+        task_intact[j] = relative_size[other] * health[other] * (0.0 if burning[other] else 1.0)
     for i in range(n):
         b = tasks[i]
         blurred_health, threatened = 0.0, 0.0
-        for j in range(n):
-            other = tasks[j]
-            weight = blur[b, other]
-            blurred_health += weight * health[other]
-            if not burning[other]:
-                threatened += weight * (relative_size[other] * health[other])
+        for j in range(n):  # branch-free: a burning building adds an exact zero to what is threatened
+            weight = blur[b, tasks[j]]
+            blurred_health += weight * task_health[j]
+            threatened += weight * task_intact[j]
         closest = np.inf
         for a in range(n_agents):
             closest = min(closest, travel_time[a, i])

@@ -47,6 +47,7 @@ class NavigationFields:
         neighbour = np.arange(rows * cols)[:, None] + _OFFSETS[:, 0] * cols + _OFFSETS[:, 1]
         self.neighbour = np.where(self.moves, neighbour, 0)
         self.step_length = np.where(np.arange(8) < 4, grid.cell, grid.cell * math.sqrt(2.0))
+        self._step_offset = (_OFFSETS[:, 0] * cols + _OFFSETS[:, 1]).astype(np.int64)  # flat index of each move
         # An agent pushed onto a blocked cell heads for the nearest passable one.
         _, (near_r, near_c) = distance_transform_edt(~passable, return_indices=True)
         self.nearest_passable = (near_r * cols + near_c).ravel()
@@ -78,8 +79,8 @@ class NavigationFields:
                 grown[:used] = self.fields[:used]
                 self.fields = grown
             starts = used + n * np.arange(missing.size)
-            fill_fields(self.fields, starts, missing, self._ring_start, self._ring_cells, self.moves, self.neighbour,
-                        self.step_length)
+            fill_fields(self.fields, starts, missing, self._ring_start, self._ring_cells, self.moves,
+                        self._step_offset, self.step_length)
             self.field_start[missing] = starts
         return missing
 
@@ -110,18 +111,18 @@ class NavigationFields:
 
 
 @njit(cache=True, nogil=True)
-def fill_fields(fields, starts, buildings, ring_start, ring_cells, moves, neighbour,
+def fill_fields(fields, starts, buildings, ring_start, ring_cells, moves, step_offset,
                 step_length):  # pragma: no cover - compiled
     """Each building's geodesic field from its ring cells, into fields[starts[i]:starts[i] + n_cells]."""
     n = moves.shape[0]
     for i in range(buildings.size):
         b = buildings[i]
         ring = ring_cells[ring_start[b]:ring_start[b + 1]]
-        fields[starts[i]:starts[i] + n] = _geodesic(ring, moves, neighbour, step_length, n)
+        fields[starts[i]:starts[i] + n] = _geodesic(ring, moves, step_offset, step_length, n)
 
 
 @njit(cache=True, nogil=True)
-def _geodesic(sources, moves, neighbour, step_length, n):  # pragma: no cover - compiled
+def _geodesic(sources, moves, step_offset, step_length, n):  # pragma: no cover - compiled
     """Exact 8-connected shortest distances from any source cell (Dijkstra, multi-source).
 
     With only two edge lengths, two first-in first-out queues replace the heap: a queue filled
@@ -154,7 +155,7 @@ def _geodesic(sources, moves, neighbour, step_length, n):  # pragma: no cover - 
         here = dist[u]
         for k in range(8):
             if moves[u, k]:
-                v = neighbour[u, k]
+                v = u + step_offset[k]  # in the grid: moves[u, k] says the neighbour exists and is open
                 candidate = here + step_length[k]
                 if candidate < dist[v]:
                     dist[v] = candidate
