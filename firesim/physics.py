@@ -55,6 +55,14 @@ class ResponderPhysics:
     def positions(self) -> np.ndarray:
         return self._channel.positions().copy()
 
+    def __deepcopy__(self, memo: dict) -> ResponderPhysics:
+        """A copy with its own pymunk space (pymunk copies spaces whole, bodies in order)."""
+        clone = object.__new__(ResponderPhysics)
+        clone.space = self.space.copy()
+        clone.bodies = list(clone.space.bodies)
+        clone._channel = _BatchChannel(clone.space, clone.bodies)
+        return clone
+
     def step(self, velocities: np.ndarray, dt: float) -> np.ndarray:
         """Set every body's velocity, advance dt, and return the (n, 2) positions (a view, valid
         until the next step)."""

@@ -1,0 +1,167 @@
+"""The environment core: a state value, step(layout, state, targets), batches in lockstep."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from scipy import sparse
+from scipy.sparse.csgraph import dijkstra
+
+from firesim import environment, navigation
+from firesim.batch import run_batch, step_all
+from firesim.environment import EpisodeSeeds, Layout, SimConfig, WorldModel
+from firesim.expert import Expert, Situation
+from firesim.fire import advance
+from firesim.grid import Grid
+from firesim.learning import train_policy
+from firesim.maps import resolve_world_path
+from firesim.market_control import MarketController
+from firesim.simulation import Simulation, make_simulation
+from firesim.world import generate_world
+from firesim.world_files import load_world
+from market import UNASSIGNED
+
+CONFIG = SimConfig()
+
+
+def trajectory(sim: Simulation, ticks: int) -> list[tuple]:
+    out = []
+    for _ in range(ticks):
+        sim.step()
+        out.append((sim.positions.copy(), sim.health.copy(), sim.targets.copy()))
+    return out
+
+
+@pytest.fixture(scope="module")
+def learned():
+    return train_policy(iterations=200).policy
+
+
+def test_every_episode_of_a_mixed_batch_is_the_episode_run_alone(learned):
+    """Different worlds (generated and a real map), seeds and policies, stepped together."""
+    town = load_world(resolve_world_path("kouvola_30"))
+    worlds = [generate_world(18, EpisodeSeeds.from_seed(s).world) for s in (3, 4)] + [town]
+    models = [WorldModel(w, CONFIG) for w in worlds]
+    world_of = [0, 0, 1, 2, 2]
+    seeds = [3, 3, 4, 11, 12]
+    market, steered = MarketController(), MarketController(learned)
+    controllers = [market, steered, market, steered, market]
+    layout = Layout(models, world_of)
+    state = environment.reset(layout, seeds)
+    plan = [(market, np.array([0, 2, 4])), (steered, np.array([1, 3]))]
+    ticks = 150
+    batched = []
+    for _ in range(ticks):
+        state = step_all(layout, state, plan)
+        batched.append(state)
+    for e, (w, seed, controller) in enumerate(zip(world_of, seeds, controllers, strict=True)):
+        alone = trajectory(Simulation(models[w], seed, controller.policy), ticks)
+        for tick, (positions, health, targets) in enumerate(alone):
+            np.testing.assert_array_equal(batched[tick].positions[e], positions)
+            np.testing.assert_array_equal(batched[tick].health[layout.buildings(e)], health)
+            np.testing.assert_array_equal(batched[tick].targets[e], targets)
+    values = run_batch(layout, seeds, controllers, ticks)
+    assert values == [environment.value_remaining(layout, batched[-1], e) for e in range(5)]
+
+
+def test_step_leaves_the_old_state_as_it_was_and_a_copy_branches():
+    layout = Layout([WorldModel(generate_world(18, EpisodeSeeds.from_seed(5).world), CONFIG)])
+    state = environment.reset(layout, [5])
+    controller = MarketController()
+    for _ in range(30):
+        state = environment.step(layout, state, controller.decide(layout, state, [0]))
+    frozen = {name: getattr(state, name).copy() for name in ("fuel", "intensity", "health", "positions", "targets")}
+    branch = state.copy()
+    a = environment.step(layout, state, controller.decide(layout, state, [0]))
+    b = environment.step(layout, branch, controller.decide(layout, branch, [0]))
+    for name, value in frozen.items():
+        np.testing.assert_array_equal(getattr(state, name), value)  # stepping made a new state
+    np.testing.assert_array_equal(a.fuel, b.fuel)  # the branch replays the same streams
+    np.testing.assert_array_equal(a.positions, b.positions)
+    assert a.tick == state.tick + 1
+
+
+def test_the_core_knows_no_policy_targets_come_from_outside():
+    sim = make_simulation(2, CONFIG)
+    hold = np.full(CONFIG.n_agents, UNASSIGNED)
+    for _ in range(20):
+        sim.step(hold)
+    assert not sim.working.any() and (sim.targets == UNASSIGNED).all()
+
+
+def test_a_large_world_shared_in_a_batch_prices_each_episode_by_its_own_history(monkeypatch):
+    """In a lazily priced world an episode uses the exact field of a building only once it has
+    asked for it, so another episode of the same world computing fields changes nothing."""
+    monkeypatch.setattr(navigation, "EAGER_LIMIT", 4)
+    model = WorldModel(generate_world(18, EpisodeSeeds.from_seed(8).world), CONFIG)
+    assert not model.navigation.eager
+    alone = [trajectory(Simulation(WorldModel(model.world, CONFIG), seed), 120) for seed in (8, 9)]
+    layout = Layout([model], [0, 0])
+    state = environment.reset(layout, [8, 9])
+    controller = MarketController()
+    for tick in range(120):
+        state = step_all(layout, state, [(controller, np.array([0, 1]))])
+        for e in (0, 1):
+            np.testing.assert_array_equal(state.positions[e], alone[e][tick][0])
+            np.testing.assert_array_equal(state.health[layout.buildings(e)], alone[e][tick][1])
+
+
+def test_navigation_fields_are_scipys_dijkstra_on_random_grids():
+    rng = np.random.default_rng(0)
+    for trial in range(20):
+        rows, cols = rng.integers(3, 25, size=2)
+        passable = rng.random((rows, cols)) < 0.75
+        flat = np.flatnonzero(passable.ravel())
+        ring = rng.choice(flat, size=min(3, flat.size), replace=False) if flat.size else np.empty(0, np.int64)
+        grid = Grid(2.0, (int(rows), int(cols)), np.full((rows, cols), -1, np.int32), passable, (ring,))
+        nav = navigation.NavigationFields(grid)
+        moves, neighbour = nav.moves, nav.neighbour
+        source = [u for u in range(rows * cols) for k in (0, 1, 4, 5) if moves[u, k] and passable.ravel()[u]]
+        target = [neighbour[u, k] for u in range(rows * cols) for k in (0, 1, 4, 5)
+                  if moves[u, k] and passable.ravel()[u]]
+        weight = [nav.step_length[k] for u in range(rows * cols) for k in (0, 1, 4, 5)
+                  if moves[u, k] and passable.ravel()[u]]
+        graph = sparse.csr_matrix((weight, (source, target)), shape=(rows * cols,) * 2)
+        want = (dijkstra(graph, directed=False, indices=ring, min_only=True) if ring.size
+                else np.full(rows * cols, np.inf))
+        want[~passable.ravel()] = np.inf
+        np.testing.assert_array_equal(nav.distance(0), want.astype(np.float32), err_msg=f"grid {trial}")
+
+
+def test_an_expert_rollout_is_the_environments_fire_draw_for_draw():
+    """With nobody fighting the fire, a rollout's future is the environment's fire fed the same draws."""
+    sim = make_simulation(6, replace(CONFIG, fire=replace(CONFIG.fire, aftershock_rate=0.0)))
+    for _ in range(40):
+        sim.step()
+    now = Situation.of(sim.layout, sim.state, 0)
+    expert = Expert(replace(Expert().settings, horizon=60))
+    fire_grid = sim.fire_grid
+    in_play = np.flatnonzero(expert._in_play(now)[fire_grid.building_of_cell])
+    draws = np.random.default_rng(expert.settings.seed).random((60, 1, in_play.size))
+    value = expert.rollout(now, np.full((1, CONFIG.n_agents), UNASSIGNED))[0]
+    fuel, intensity = sim.state.fuel.copy(), sim.state.intensity.copy()
+    for step in range(60):
+        step_draws = np.ones(fire_grid.n_cells)  # cells out of play never ignite here ...
+        step_draws[in_play] = draws[step, 0]
+        fuel, intensity = advance(fuel, intensity, fire_grid, CONFIG.fire, step_draws)
+    health = np.bincount(fire_grid.building_of_cell[in_play], fuel[in_play], fire_grid.n_buildings)
+    counts = np.maximum(np.bincount(fire_grid.building_of_cell[in_play], minlength=fire_grid.n_buildings), 1)
+    still = np.bincount(fire_grid.building_of_cell, intensity > 0, fire_grid.n_buildings) > 0
+    kept = health / counts * sim.sizes
+    assert value == pytest.approx(float(np.where(still, 0.0, kept).sum()), abs=1e-9)
+    assert (sim.state.intensity[in_play] > 0).any()  # ... and there was a fire in play
+
+
+def test_a_space_at_rest_is_a_fixed_point_of_pymunk():
+    """The rule that skips stepping resting spaces: stepping one anyway changes nothing."""
+    sim = make_simulation(1, CONFIG)
+    for _ in range(300):
+        sim.step()
+        if sim.state.resting[0]:
+            break
+    assert sim.state.resting[0], "the responders never all stood still"
+    body = sim.state.bodies[0]
+    before = body.positions()
+    for _ in range(20):
+        after = body.step(np.zeros((CONFIG.n_agents, 2)), CONFIG.dt / CONFIG.substeps).copy()
+        np.testing.assert_array_equal(after, before)
