@@ -48,7 +48,7 @@ class MarketController:
     def decide(self, layout: Layout, state: BatchState, episodes: Sequence[int] | np.ndarray) -> np.ndarray:
         """(len(episodes), agents) target building of each responder (-1: none)."""
         episodes = np.asarray(episodes, dtype=np.int64)
-        buffers = self._buffers_for(layout, state)
+        buffers = self._buffers_for(layout)
         if not layout.all_eager:  # a large world prices its burning buildings by their exact fields
             for e in episodes:
                 if not layout.arrays.eager[layout.world_of[e]]:
@@ -89,7 +89,7 @@ class MarketController:
     def bias_of(self, layout: Layout, episode: int) -> np.ndarray:
         return self._buffers.bias[self._buffers.task_slice(layout, episode)].copy()
 
-    def _buffers_for(self, layout: Layout, state: BatchState) -> _Buffers:
+    def _buffers_for(self, layout: Layout) -> _Buffers:
         if self._buffers is None or self._buffers.layout is not layout:
             self._buffers = _Buffers(layout)
         return self._buffers
