@@ -11,7 +11,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from firesim import environment
-from firesim.environment import BatchState, Layout
+from firesim.environment import BatchState, Layout, WorldModel
 
 
 def run_batch(layout: Layout, seeds: Sequence[int | np.random.SeedSequence], controllers: Sequence, ticks: int,
@@ -36,3 +36,38 @@ def step_all(layout: Layout, state: BatchState, plan: Sequence[tuple[object, np.
     for controller, episodes in plan:
         targets[episodes] = controller.decide(layout, state, episodes)
     return environment.step(layout, state, targets)
+
+
+# ------------------------------------------------------------------ regrouping episodes
+
+_PER_CELL = ("fuel", "intensity")
+_PER_BUILDING = ("health", "burning", "asked", "previous_burning", "previous_health")
+_PER_EPISODE = ("positions", "targets", "working", "resting", "previous_targets")
+_STREAMS = ("struck", "fire_rngs", "aftershock_rngs", "bodies")
+
+
+def regroup(pieces: Sequence[tuple[Layout, BatchState, int]]) -> tuple[Layout, BatchState]:
+    """One batch of the given episodes (layout, state, episode index), in that order, each
+    carrying on exactly where it was: how a vector env replaces the episodes that ended with
+    fresh ones. The batch's tick is the first piece's (ticks are per batch, never read by the
+    dynamics). Worlds are shared by identity; the pieces' streams move on with the new batch."""
+    models: list[WorldModel] = []
+    index: dict[int, int] = {}
+    for layout, _, e in pieces:
+        model = layout.model(e)
+        if id(model) not in index:
+            index[id(model)] = len(models)
+            models.append(model)
+    joined = Layout(models, [index[id(layout.model(e))] for layout, _, e in pieces])
+    parts: dict[str, list] = {name: [] for name in _PER_CELL + _PER_BUILDING + _PER_EPISODE + _STREAMS}
+    for layout, state, e in pieces:
+        for name in _PER_CELL:
+            parts[name].append(getattr(state, name)[layout.cells(e)])
+        for name in _PER_BUILDING:
+            parts[name].append(getattr(state, name)[layout.buildings(e)])
+        for name in _PER_EPISODE + _STREAMS:
+            parts[name].append(getattr(state, name)[e])
+    values = {name: np.concatenate(parts[name]) for name in _PER_CELL + _PER_BUILDING}
+    values |= {name: np.stack(parts[name]) for name in _PER_EPISODE}
+    values |= {name: tuple(parts[name]) for name in _STREAMS}
+    return joined, BatchState(tick=pieces[0][1].tick, **values)

@@ -389,6 +389,14 @@ def value_remaining(layout: Layout, state: BatchState, episode: int) -> float:
     return float((sizes * state.health[layout.buildings(episode)]).sum() / sizes.sum())
 
 
+def settled(layout: Layout, state: BatchState, episode: int) -> bool:
+    """Nothing burns in the episode and nothing can ignite again (no aftershocks, or no fuel
+    left): its state no longer changes in any way that counts."""
+    if state.burning[layout.buildings(episode)].any():
+        return False
+    return layout.config.fire.aftershock_rate == 0.0 or not (state.fuel[layout.cells(episode)] > 0.0).any()
+
+
 def _aftershocks(layout: Layout, episode: int, count: int, rng: np.random.Generator, fuel: np.ndarray,
                  intensity: np.ndarray, burning: np.ndarray) -> np.ndarray:
     """Ignite where this tick's `count` aftershocks strike (a Poisson process, counted from the

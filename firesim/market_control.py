@@ -43,20 +43,12 @@ class MarketController:
         self.policy = policy if policy is not None else DefaultPolicy()
         self.name = self.policy.name
         self._weights = linear_weights(self.policy)
-        self._buffers: _Buffers | None = None
+        self._buffers: Pricing | None = None
 
     def decide(self, layout: Layout, state: BatchState, episodes: Sequence[int] | np.ndarray) -> np.ndarray:
         """(len(episodes), agents) target building of each responder (-1: none)."""
         episodes = np.asarray(episodes, dtype=np.int64)
-        buffers = self._buffers_for(layout)
-        if not layout.all_eager:  # a large world prices its burning buildings by their exact fields
-            for e in episodes:
-                if not layout.arrays.eager[layout.world_of[e]]:
-                    layout.ask(state, int(e), np.flatnonzero(state.burning[layout.buildings(int(e))]))
-        config = layout.config
-        _price(layout.arrays, layout.world_of, layout.episode_b_start, episodes, state.health, state.burning,
-               state.asked, state.positions, config.agent_speed, buffers.static, buffers.cached_count, buffers.tasks,
-               buffers.n_tasks, buffers.travel, buffers.features)
+        buffers = self.price(layout, state, episodes)
         if self._weights is None:
             for e in episodes:
                 bias = np.asarray(self.policy.bias(self.features_of(layout, int(e))), dtype=np.float64)
@@ -64,11 +56,23 @@ class MarketController:
                 if bias.shape != (part.stop - part.start,) or not np.isfinite(bias).all():
                     raise ValueError(f"policy {self.name!r} must return one finite bias per task")
                 buffers.bias[part] = bias
-        targets = np.empty((episodes.size, config.n_agents), dtype=np.int64)
+        targets = np.empty((episodes.size, layout.config.n_agents), dtype=np.int64)
         _allocate(layout.episode_b_start, episodes, buffers.n_tasks, buffers.tasks, state.burning, buffers.travel,
                   buffers.features, self._weights if self._weights is not None else np.empty(0),
-                  self._weights is not None, buffers.bias, config.fire_reward, targets)
+                  self._weights is not None, buffers.bias, layout.config.fire_reward, targets)
         return targets
+
+    def price(self, layout: Layout, state: BatchState, episodes: np.ndarray) -> Pricing:
+        """Each episode's tasks, travel times and features, as the market sees them (no bias yet)."""
+        buffers = self._buffers_for(layout)
+        if not layout.all_eager:  # a large world prices its burning buildings by their exact fields
+            for e in episodes:
+                if not layout.arrays.eager[layout.world_of[e]]:
+                    layout.ask(state, int(e), np.flatnonzero(state.burning[layout.buildings(int(e))]))
+        _price(layout.arrays, layout.world_of, layout.episode_b_start, episodes, state.health, state.burning,
+               state.asked, state.positions, layout.config.agent_speed, buffers.static, buffers.cached_count,
+               buffers.tasks, buffers.n_tasks, buffers.travel, buffers.features)
+        return buffers
 
     # ------------------------------------------------------------------ what the last decision saw
 
@@ -89,14 +93,16 @@ class MarketController:
     def bias_of(self, layout: Layout, episode: int) -> np.ndarray:
         return self._buffers.bias[self._buffers.task_slice(layout, episode)].copy()
 
-    def _buffers_for(self, layout: Layout) -> _Buffers:
+    def _buffers_for(self, layout: Layout) -> Pricing:
         if self._buffers is None or self._buffers.layout is not layout:
-            self._buffers = _Buffers(layout)
+            self._buffers = Pricing(layout)
         return self._buffers
 
 
-class _Buffers:
-    """Per-batch scratch the compiled market writes into (ragged by each episode's buildings)."""
+class Pricing:
+    """The market's last pricing of a batch's episodes, written by the compiled market: per
+    episode its `n_tasks` tasks, their features and bias (ragged: episode e's rows start at its
+    first building) and the (agents, tasks) travel seconds."""
 
     def __init__(self, layout: Layout) -> None:
         self.layout = layout
@@ -154,24 +160,39 @@ def _price(arrays: Arrays, world_of, episode_b_start, episodes, health, burning,
 @njit(cache=True, nogil=True)
 def _allocate(episode_b_start, episodes, n_tasks, tasks, burning, travel, features, weights, use_weights, bias,
               fire_reward, targets):  # pragma: no cover - compiled
-    """profit = reward - travel time + bias, auctioned; targets[i] for episodes[i]."""
+    """Each episode's tasks awarded (`award`); targets[i] for episodes[i]."""
     n_agents = targets.shape[1]
+    won = np.empty(n_agents, dtype=np.int64)
     for i in range(episodes.size):
         e = episodes[i]
         b0, count = episode_b_start[e], n_tasks[e]
-        if use_weights:
-            for t in range(count):
-                total = 0.0
-                for k in range(weights.size):
-                    total += features[b0 + t, k] * weights[k]
-                bias[b0 + t] = total
-        times = travel[n_agents * b0:n_agents * b0 + n_agents * count].reshape((n_agents, count))
-        profits = np.empty((n_agents, count))
+        lit = np.empty(count, dtype=np.bool_)
         for t in range(count):
-            reward = fire_reward if burning[b0 + tasks[b0 + t]] else 0.0
-            for a in range(n_agents):
-                profits[a, t] = (reward - times[a, t]) + bias[b0 + t]
-        won = np.empty(n_agents, dtype=np.int64)
-        auction_into(profits, np.ones(count, dtype=np.int64), won)
+            lit[t] = burning[b0 + tasks[b0 + t]]
+        times = travel[n_agents * b0:n_agents * b0 + n_agents * count].reshape((n_agents, count))
+        award(times, features[b0:b0 + count], lit, weights, use_weights, bias[b0:b0 + count], fire_reward, won)
         for a in range(n_agents):
             targets[i, a] = tasks[b0 + won[a]] if won[a] != UNASSIGNED else UNASSIGNED
+
+
+@njit(cache=True, nogil=True)
+def award(times, features, burning, weights, use_weights, bias, fire_reward, won):  # pragma: no cover - compiled
+    """profit = reward - travel time + bias, auctioned: won[a] is agent a's task (column), or -1.
+
+    times (agents, tasks) seconds; features (tasks, d); burning (tasks,); the bias is
+    features @ weights when `use_weights` (written into `bias`), else read from it. The market
+    of an episode and `firesim.env.MarketPolicy` both award through here.
+    """
+    n_agents, count = times.shape
+    if use_weights:
+        for t in range(count):
+            total = 0.0
+            for k in range(weights.size):
+                total += features[t, k] * weights[k]
+            bias[t] = total
+    profits = np.empty((n_agents, count))
+    for t in range(count):
+        reward = fire_reward if burning[t] else 0.0
+        for a in range(n_agents):
+            profits[a, t] = (reward - times[a, t]) + bias[t]
+    auction_into(profits, np.ones(count, dtype=np.int64), won)

@@ -237,12 +237,13 @@ class EpisodeRecorder:
         market, bias = sim.market, sim.bias
         if not len(reassigned):
             return
-        if market is None or bias is None:  # the expert: no market steered this choice
+        if market is None or bias is None:  # no market steered this choice
+            reason = "an action given to the env" if sim.outside else "the expert's rollout plan"
             for agent in reassigned:
                 target = sim.targets[agent]
                 name = self._ids[target] if target != UNASSIGNED else "idle"
                 self._why_ticks.append(sim.tick)
-                self._why_text.append(f"t{sim.tick} a{agent} -> {name}: the expert's rollout plan (no market bias)")
+                self._why_text.append(f"t{sim.tick} a{agent} -> {name}: {reason} (no market bias)")
             return
         shares = explain.contributions(sim.policy, market)
         for agent in reassigned:

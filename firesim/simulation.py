@@ -53,6 +53,7 @@ class Simulation:
         self.state = environment.reset(self.layout, [seed])
         self.grid, self.fire_grid, self.navigation = model.grid, model.fire_grid, model.navigation
         self.geometry, self.sizes = model.geometry, model.sizes
+        self.outside = False  # were the last targets given from outside (an env's actions), not decided?
 
     # ------------------------------------------------------------------ the state, as one episode's arrays
 
@@ -102,6 +103,7 @@ class Simulation:
     def step(self, targets: np.ndarray | None = None) -> None:
         """Advance one tick with these targets, or the controller's."""
         chosen = self.decide() if targets is None else np.asarray(targets, dtype=np.int64)
+        self.outside = targets is not None
         self.state = environment.step(self.layout, self.state, chosen[None, :])
 
     def price(self) -> TaskMarket:
@@ -112,14 +114,14 @@ class Simulation:
 
     @property
     def market(self) -> TaskMarket | None:
-        """What the market's last decision was made on (None for the expert)."""
-        if not isinstance(self.controller, MarketController) or self.state.tick == 0:
+        """What the market's last decision was made on (None for the expert and outside targets)."""
+        if not isinstance(self.controller, MarketController) or self.state.tick == 0 or self.outside:
             return None
         return self.controller.market_of(self.layout, 0)
 
     @property
     def bias(self) -> np.ndarray | None:
-        if not isinstance(self.controller, MarketController) or self.state.tick == 0:
+        if not isinstance(self.controller, MarketController) or self.state.tick == 0 or self.outside:
             return None
         return self.controller.bias_of(self.layout, 0)
 
