@@ -71,6 +71,24 @@ def batch_speed(episodes: int, ticks: int = 500) -> float:
     return episodes * ticks / (time.perf_counter() - start)
 
 
+def vector_env_speed(num_envs: int, steps: int = 200) -> dict:
+    """Env-steps per second of the Gymnasium vector env under random actions (one env-step is
+    one episode's tick, observations built); set-up and the first reset not counted."""
+    from firesim.env import vector_env
+
+    venv = vector_env(num_envs)
+    start = time.perf_counter()
+    venv.reset(seed=0)
+    reset_s = time.perf_counter() - start
+    venv.action_space.seed(0)
+    actions = [venv.action_space.sample() for _ in range(steps)]
+    start = time.perf_counter()
+    for action in actions:
+        venv.step(action)
+    return {"num_envs": num_envs, "env_steps_per_s": num_envs * steps / (time.perf_counter() - start),
+            "reset_s": reset_s}
+
+
 def expert_episode_seconds(seeds: range = range(100, 105)) -> float:
     """Mean wall time of one 500-tick expert episode in the paper scenario (after a warm-up)."""
     warm = make_simulation(0, replace(SimConfig(), ticks=20), policy=Expert())
@@ -171,6 +189,10 @@ def run_bench(log: Callable[[str], None] | None = None) -> dict:
         speed = batch_speed(episodes)
         result["batch"].append({"episodes": episodes, "episode_ticks_per_s": speed})
         say(f"  {episodes} episodes in lockstep: {speed:,.0f} episode-ticks/s")
+    result["vector_env_steps_per_s"] = [vector_env_speed(n) for n in (64, 256)]
+    for entry in result["vector_env_steps_per_s"]:
+        say(f"  Gymnasium vector env of {entry['num_envs']}: {entry['env_steps_per_s']:,.0f} env-steps/s "
+            f"(reset {entry['reset_s']:.1f} s)")
     result["expert_episode_s"] = expert_episode_seconds()
     say(f"  expert episode (500 ticks): {result['expert_episode_s']:.2f} s")
     result["recording_us_per_tick"] = recording_cost()

@@ -244,18 +244,18 @@ class EpisodeRecorder:
                 name = self._ids[target] if target != UNASSIGNED else "idle"
                 self._why_ticks.append(sim.tick)
                 self._why_text.append(f"t{sim.tick} a{agent} -> {name}: {reason} (no market bias)")
-            return
-        shares = explain.contributions(sim.policy, market)
-        for agent in reassigned:
-            target = int(sim.targets[agent])
-            if target == UNASSIGNED:
-                line = f"a{agent} -> idle: no task it can reach"
-            else:
-                others = {int(b) for a, b in enumerate(sim.targets) if a != agent and b != UNASSIGNED}
-                chosen, passed = explain.explain(market, bias, shares, self._names, int(agent), target, others)
-                line = explain.why_line(int(agent), chosen, passed, self._ids, self._weighted)
-            self._why_ticks.append(sim.tick)
-            self._why_text.append(f"t{sim.tick} {line}")
+        else:
+            shares = explain.contributions(sim.policy, market)
+            for agent in reassigned:
+                target = int(sim.targets[agent])
+                if target == UNASSIGNED:
+                    line = f"a{agent} -> idle: no task it can reach"
+                else:
+                    others = {int(b) for a, b in enumerate(sim.targets) if a != agent and b != UNASSIGNED}
+                    chosen, passed = explain.explain(market, bias, shares, self._names, int(agent), target, others)
+                    line = explain.why_line(int(agent), chosen, passed, self._ids, self._weighted)
+                self._why_ticks.append(sim.tick)
+                self._why_text.append(f"t{sim.tick} {line}")
         self._recent = (self._recent + self._why_text[-len(reassigned):])[-_RECENT_WHY:]
         self._doc_ticks.append(sim.tick)
         self._docs.append("\n".join(f"- {text}" for text in reversed(self._recent)))

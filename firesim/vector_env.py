@@ -51,6 +51,7 @@ class FireVectorEnv(VectorEnv):
         self.episode_ids = np.zeros(self.num_envs, dtype=np.int64)  # per slot, episodes begun there
         self.seeds_played = np.zeros(self.num_envs, dtype=np.int64)
         self._ended = np.zeros(self.num_envs, dtype=bool)
+        self._weights_of: Layout | None = None
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
         """Begin every episode afresh: seed S (episode i plays S + i), a list (one each) or None."""
@@ -67,7 +68,7 @@ class FireVectorEnv(VectorEnv):
         self.episode_ids += 1
         self._ticks = np.zeros(self.num_envs, dtype=np.int64)
         self._ended[:] = False
-        self._values = self.value_remaining
+        self._values = self._fast_values()
         return self._observe().copy(), {}
 
     def step(self, actions):
@@ -85,7 +86,7 @@ class FireVectorEnv(VectorEnv):
         restart = np.flatnonzero(self._ended)
         if restart.size:
             self._restart(restart)
-        values = self.value_remaining
+        values = self._fast_values()
         rewards = values - self._values
         rewards[restart] = 0.0
         self._values = values
@@ -120,10 +121,24 @@ class FireVectorEnv(VectorEnv):
         self.seeds_played[slots] = seeds
         self.episode_ids[slots] += 1
         self._ticks[slots] = 0
-        self._values[slots] = [environment.value_remaining(layout, state, k) for k in range(len(slots))]
 
     def _settled(self) -> np.ndarray:
-        return np.array([environment.settled(self.layout, self.state, e) for e in range(self.num_envs)])
+        """Per episode, `environment.settled`, for the whole batch at once."""
+        layout, state = self.layout, self.state
+        burning = np.logical_or.reduceat(state.burning, layout.episode_b_start[:-1])
+        if layout.config.fire.aftershock_rate == 0.0:
+            return ~burning
+        return ~burning & ~np.logical_or.reduceat(state.fuel > 0.0, layout.episode_c_start[:-1])
+
+    def _fast_values(self) -> np.ndarray:
+        """Each episode's value remaining for the rewards, summed at once (equal to
+        `value_remaining` but for the rounding of the sums' order)."""
+        layout = self.layout
+        if self._weights_of is not layout:
+            sizes = np.concatenate([layout.model(e).sizes / layout.model(e).sizes.sum()
+                                    for e in range(layout.n_episodes)])
+            self._weights, self._weights_of = sizes, layout
+        return np.add.reduceat(self._weights * self.state.health, layout.episode_b_start[:-1])
 
     def _observe(self) -> np.ndarray:
         return self._observer.observe(self.layout, self.state, np.arange(self.num_envs), self._observations)

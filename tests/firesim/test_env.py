@@ -1,0 +1,252 @@
+"""The env APIs: the ecosystems' own checkers, the market through observations equal to the
+simulation's own runs, observations as documented, autoreset and regrouped batches exact."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from pettingzoo.test import parallel_api_test, parallel_seed_test
+
+from firesim import env as fire_env
+from firesim import environment
+from firesim.batch import regroup
+from firesim.env import MarketPolicy, parallel_env, vector_env
+from firesim.environment import Layout, SimConfig, WorldModel
+from firesim.features import FEATURE_NAMES, TaskFeatures
+from firesim.fire import FireParams
+from firesim.market_control import MarketController
+from firesim.observation import BURNING, HEALTH, OBSERVATION_COLUMNS, TRAVEL, building_table, observation_size
+from firesim.simulation import make_simulation
+from learner import LinearPolicy
+
+
+def solo_run(seed, policy=None, ticks=100, world="random", agents=3):
+    """Each tick's targets and the final value of `firesim run --seed` (the simulation alone)."""
+    config = replace(SimConfig(), n_agents=agents, ticks=ticks)
+    sim = make_simulation(seed, config, world=world, policy=policy)
+    targets = []
+    for _ in range(ticks):
+        sim.step()
+        targets.append(sim.targets.copy())
+    return np.array(targets), sim.value_remaining
+
+
+def env_run(env, policy, seed):
+    observations, infos = env.reset(seed=seed)
+    market = MarketPolicy(env, policy)
+    targets = []
+    while env.agents:
+        observations, *_ = env.step(market(observations, infos))
+        targets.append(env.simulation.targets.copy())
+    return np.array(targets), env.value_remaining
+
+
+class BoostedLike:
+    """A nonlinear bias of the features (as a tree model would be): the market asks it per task."""
+
+    name = "nonlinear"
+
+    def bias(self, features: TaskFeatures) -> np.ndarray:
+        return 300.0 * np.tanh(features.column("blurred_size") - features.column("health")) \
+            + 200.0 * features.column("closest_task") ** 2
+
+
+LINEAR = LinearPolicy("firesim", ("fire", "closest_task", "blurred_health", "threatened_value"),
+                      np.array([50.0, 300.0, -120.0, 40.0]))
+
+
+def test_pettingzoo_checkers_pass():
+    parallel_api_test(parallel_env(ticks=60), num_cycles=80)
+    parallel_seed_test(lambda: parallel_env(ticks=40), num_cycles=40)
+
+
+@pytest.mark.parametrize(("policy", "world", "seed"), [
+    ("default", "random", 5), (LINEAR, "random", 8), (BoostedLike(), "random", 9), ("default", "kouvola_30", 3),
+])
+def test_the_market_through_observations_plays_the_simulations_episode(policy, world, seed):
+    expected_targets, expected_value = solo_run(seed, None if policy == "default" else policy, 100, world)
+    targets, value = env_run(parallel_env(world=world, ticks=100), policy, seed)
+    assert np.array_equal(targets, expected_targets)
+    assert value == expected_value
+
+
+def test_the_expert_through_the_env_plays_its_own_episode():
+    from firesim.expert import Expert
+
+    expected_targets, expected_value = solo_run(4, Expert(), 40)
+    targets, value = env_run(parallel_env(ticks=40), "expert", 4)
+    assert np.array_equal(targets, expected_targets) and value == expected_value
+
+
+def test_observations_are_the_markets_features_and_travel_times():
+    env = parallel_env(ticks=50)
+    observations, _ = env.reset(seed=2)
+    for _ in range(30):
+        observations, *_ = env.step(MarketPolicy(env)(observations))
+    sim = env.simulation
+    pricer = MarketController()
+    pricer.decide(sim.layout, sim.state, [0])
+    market = pricer.market_of(sim.layout, 0)
+    stacked = np.stack([observations[a] for a in env.possible_agents])
+    assert stacked.shape == (3, observation_size(18)) and len(OBSERVATION_COLUMNS) == len(FEATURE_NAMES) + 3
+    table = building_table(stacked, 18)
+    assert np.array_equal(stacked[:, :2], sim.positions)
+    assert np.array_equal(table[0, market.tasks, :len(FEATURE_NAMES)], market.features.values)
+    assert np.array_equal(table[:, market.tasks, TRAVEL], market.travel_time)
+    assert np.array_equal(table[1, :, HEALTH], sim.health)
+    assert np.array_equal(table[2, :, BURNING], sim.burning.astype(float))
+    gone = np.setdiff1d(np.arange(18), market.tasks)
+    assert not table[:, gone, :len(FEATURE_NAMES)].any()
+    for agent in env.possible_agents:
+        assert env.observation_space(agent).contains(observations[agent])
+
+
+def test_rewards_add_up_to_the_value_lost_and_the_episode_truncates_at_its_tick_limit():
+    env = parallel_env(ticks=30)
+    env.reset(seed=1)
+    first, total = env.value_remaining, 0.0
+    steps = 0
+    while env.agents:
+        _, rewards, terms, truncs, _ = env.step({a: env.hold for a in env.agents})
+        total += rewards["responder_0"]
+        assert len(set(rewards.values())) == 1  # shared
+        steps += 1
+    assert steps == 30 and all(truncs.values()) and not any(terms.values())
+    assert total == pytest.approx(env.value_remaining - first, abs=1e-12)
+
+
+def test_an_episode_terminates_once_nothing_can_ignite(monkeypatch):
+    env = parallel_env(ticks=100)
+    env.reset(seed=1)
+    monkeypatch.setattr(fire_env, "settled", lambda layout, state, e: state.tick >= 3)
+    for _ in range(3):
+        _, _, terms, truncs, _ = env.step({})
+    assert all(terms.values()) and not any(truncs.values()) and env.agents == []
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step({})
+
+
+def test_settled_means_nothing_burns_and_nothing_can_ignite():
+    quiet = replace(SimConfig(), fire=FireParams(aftershock_rate=0.0))
+    model = WorldModel(make_simulation(3, SimConfig()).world, quiet)
+    layout = Layout([model])
+    state = environment.reset(layout, [3])
+    assert not environment.settled(layout, state, 0)  # the first fires burn
+    state = replace(state, burning=np.zeros_like(state.burning))
+    assert environment.settled(layout, state, 0)  # no aftershocks: nothing can start again
+    noisy = Layout([WorldModel(model.world, SimConfig())])
+    state = environment.reset(noisy, [3])
+    state = replace(state, burning=np.zeros_like(state.burning))
+    assert not environment.settled(noisy, state, 0)  # an aftershock may still strike fuel
+    state = replace(state, fuel=np.zeros_like(state.fuel))
+    assert environment.settled(noisy, state, 0)
+
+
+@pytest.mark.parametrize("bad", [-1, 19, 2.0, "3", True, None, np.array([1, 2])])
+def test_bad_actions_are_refused_by_name(bad):
+    env = parallel_env(ticks=5)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="action of responder_1"):
+        env.step({"responder_1": bad})
+    with pytest.raises(ValueError, match="not in the episode"):
+        env.step({"responder_9": 0})
+
+
+@pytest.mark.parametrize(("setting", "value"), [("agents", 0), ("agents", 2.5), ("buildings", -3), ("ticks", True),
+                                                 ("ticks", 10**7), ("world", 3)])
+def test_bad_settings_are_refused_by_name(setting, value):
+    with pytest.raises(ValueError, match=f"setting {setting}"):
+        parallel_env(**{setting: value})
+    with pytest.raises(ValueError, match=f"setting {setting}"):
+        vector_env(2, **{setting: value})
+
+
+def test_a_bad_world_file_is_refused_naming_it(tmp_path):
+    from plumbing.inputs import InputError
+
+    bad = tmp_path / "town.yaml"
+    bad.write_text("size: [10, 10]\nbuildings: nope\n")
+    with pytest.raises(InputError, match="town.yaml"):
+        parallel_env(world=str(bad))
+
+
+def test_reset_without_a_seed_continues_the_seeded_stream():
+    one, two = parallel_env(ticks=5), parallel_env(ticks=5)
+    one.reset(seed=11)
+    two.reset(seed=11)
+    one.reset()
+    two.reset()
+    assert one.seed_played == two.seed_played != 11
+
+
+def test_the_recording_has_the_entity_paths_of_firesim_run(tmp_path):
+    from firesim.cli import main
+    from tests.firesim.test_recording import entity_ticks
+
+    env = parallel_env(ticks=20, render_mode="rerun", record=tmp_path / "env.rrd", run_name="default")
+    observations, _ = env.reset(seed=3)
+    market = MarketPolicy(env)
+    while env.agents:
+        observations, *_ = env.step(market(observations))
+    env.close()
+    assert main(["run", "--seed", "3", "--ticks", "20", "--record", str(tmp_path / "run.rrd"), "--quiet"]) == 0
+    ours, _ = entity_ticks(tmp_path / "env.rrd")
+    theirs, _ = entity_ticks(tmp_path / "run.rrd")
+    assert set(ours) == set(theirs)
+
+
+# ------------------------------------------------------------------ the vector env
+
+
+def test_the_vector_env_plays_firesim_runs_episodes_and_autoresets_on_the_next_step():
+    venv = vector_env(3, ticks=40)
+    observations, _ = venv.reset(seed=20)
+    assert observations.shape == (3, 3, observation_size(18)) and venv.observation_space.contains(observations)
+    market = MarketPolicy(venv)
+    for _ in range(40):
+        observations, rewards, terms, truncs, _ = venv.step(market(observations))
+    assert truncs.all() and not terms.any()
+    for i in range(3):
+        assert venv.value_remaining[i] == solo_run(20 + i, ticks=40)[1]
+    observations, rewards, terms, truncs, _ = venv.step(venv.action_space.sample())  # ignored: they restart
+    assert not rewards.any() and not truncs.any() and venv.seeds_played.tolist() != [20, 21, 22]
+    seeds = venv.seeds_played.copy()
+    for _ in range(25):
+        observations, *_ = venv.step(market(observations))
+    for i in range(3):
+        assert venv.value_remaining[i] == solo_run(int(seeds[i]), ticks=25)[1]
+
+
+def test_regrouped_episodes_carry_on_exactly():
+    config = SimConfig()
+    models = [WorldModel(make_simulation(s, config).world, config) for s in (30, 31, 32)]
+    layout = Layout(models)
+    state = environment.reset(layout, [30, 31, 32])
+    controller = MarketController()
+    for _ in range(20):
+        state = environment.step(layout, state, controller.decide(layout, state, [0, 1, 2]))
+    fresh_layout = Layout([models[0]])
+    fresh = environment.reset(fresh_layout, [77])
+    layout, state = regroup([(layout, state, 2), (fresh_layout, fresh, 0), (layout, state, 0)])
+    assert layout.n_episodes == 3 and len(layout.models) == 2  # the shared world is one model
+    controller = MarketController()
+    for _ in range(30):
+        state = environment.step(layout, state, controller.decide(layout, state, [0, 1, 2]))
+    values = [environment.value_remaining(layout, state, e) for e in range(3)]
+    alone = []
+    for seed, model, ticks in ((32, models[2], 50), (77, models[0], 30), (30, models[0], 50)):
+        sim = make_simulation(seed, config, model=model)
+        for _ in range(ticks):
+            sim.step()
+        alone.append(sim.value_remaining)
+    assert values == alone
+
+
+def test_vector_actions_are_checked():
+    venv = vector_env(2, ticks=5)
+    venv.reset(seed=0)
+    for bad in (np.zeros((2, 2), dtype=int), np.full((2, 3), 19), np.full((2, 3), -1), np.zeros((2, 3)) + 0.5):
+        with pytest.raises(ValueError, match="actions"):
+            venv.step(bad)
+    with pytest.raises(ValueError, match="num_envs"):
+        vector_env(0)

@@ -1,0 +1,58 @@
+import json
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from hypothesis import given
+from hypothesis import strategies as st
+
+from strategy_game.cli import main
+from strategy_game.env import GameEnv, repaired_allocation
+
+
+@pytest.mark.parametrize("opponent", ["blitz", "sneaky"])
+def test_gymnasiums_checker_passes(opponent):
+    check_env(GameEnv(opponent))
+
+
+@pytest.mark.parametrize(("opponent", "seed"), [("blitz", 3), ("sneaky", 4), ("blitz", 11)])
+def test_a_game_through_the_env_is_the_game_strategy_game_run_plays(opponent, seed, capsys):
+    assert main(["run", "--opponent", opponent, "--seed", str(seed), "--policy", "best_tuned", "--json"]) == 0
+    game = json.loads(capsys.readouterr().out)
+    env = GameEnv(opponent)
+    advantages, _ = env.reset(seed=seed)
+    assert np.round(advantages, 4).tolist() == game["advantages"]
+    _, reward, terminated, truncated, info = env.step(np.array(game["ours"]["offense"] + game["ours"]["defense"]))
+    assert reward == game["score"] and terminated and not truncated and not info["repaired"]
+    assert info["opponent"].tolist() == game["theirs"]["offense"] + game["theirs"]["defense"]
+
+
+def test_a_users_opponent_by_module_name_and_registered_id(tmp_path, monkeypatch):
+    (tmp_path / "mine.py").write_text("import numpy as np\nclass Two:\n    def allocate(self, a, n, rng):\n"
+                                      "        return np.array([n - 2, 0, 0]), np.array([2, 0, 0])\n")
+    monkeypatch.chdir(tmp_path)
+    env = gymnasium.make("strategy_game/Game-v0", opponent="mine:Two")
+    env.reset(seed=1)
+    _, _, _, _, info = env.step(np.array([0, 0, 0, 8, 0, 0]))
+    assert info["opponent"].tolist() == [6, 0, 0, 2, 0, 0]
+
+
+def test_an_action_of_the_wrong_shape_is_refused():
+    env = GameEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="action"):
+        env.step(np.array([1, 2, 3]))
+    with pytest.raises(ValueError, match="action"):
+        env.step(np.array([-1, 2, 3, 4, 0, 0]))
+
+
+@given(st.lists(st.integers(0, 8), min_size=6, max_size=6))
+def test_any_counts_are_repaired_to_a_legal_allocation(counts):
+    counts = np.array(counts)
+    played = repaired_allocation(counts, 8)
+    assert played.sum() == 8 and (played >= 0).all()
+    if counts.sum() == 8:
+        assert np.array_equal(played, counts)
+    elif counts.sum():
+        assert (played[counts == 0] == 0).all()  # scaled, never moved to an entry left empty
