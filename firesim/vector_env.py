@@ -19,7 +19,7 @@ from gymnasium.vector.utils import batch_space
 
 from firesim import environment
 from firesim.batch import regroup
-from firesim.env import EnvSettings, checked_seed, next_seed
+from firesim.env_settings import EnvSettings, checked_seed, next_seed
 from firesim.environment import Layout
 from firesim.observation import Observer, observation_bounds
 from market import UNASSIGNED
