@@ -33,6 +33,7 @@ count_option = int_option(1, 10_000)
 iterations_option = int_option(1, 100_000)
 record_trials_option = int_option(0, 1_000)
 tick_option = int_option(1, 1_000_000)
+rounds_option = int_option(1, 20)
 regularization_option = float_option(0.0, 1e3)
 step_size_option = float_option(0.0, 1e4, low_open=True)
 loss_scale_option = float_option(0.0, 1e4)
@@ -108,6 +109,8 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--no-averaging", action="store_true", help="return the last iterate, not the tail average")
     train.add_argument("--inference", choices=("auction", "optimal"), default="auction",
                        help="market for the loss-augmented problem (default auction)")
+    train.add_argument("--model", choices=("linear", "boosted"), default="linear",
+                       help="linear: a weight per feature (default); boosted: then LEARCH's regression trees on top")
     train.add_argument("--out", type=yaml_out, required=True, metavar="POLICY.yaml")
     train.add_argument("--record", type=rrd_path, metavar="OUT.rrd", help="record the objective and agreement curves")
     train.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -147,6 +150,33 @@ def build_parser() -> argparse.ArgumentParser:
                       help="where firesim_demo.rrd and the firesim_demo/ results go (default recordings)")
     demo.add_argument("--quiet", action="store_true", help="no progress bar")
     demo.set_defaults(handler=command_demo)
+
+    iterate = commands.add_parser("iterate", help="expert iteration: rollouts on the learned market + DAgger",
+                                  description="Round 0 learns from the six bundled scenes; round k labels states "
+                                              "that round k-1's policy visits with a rollout planner on round k-1's "
+                                              "market, aggregates the labels and trains again. Each round is "
+                                              "measured on the same paired trials against the default.")
+    iterate.add_argument("--rounds", type=rounds_option, required=True, help="rounds after round 0 (1-20)")
+    iterate.add_argument("--out", type=output_folder, required=True, metavar="DIR", help="folder for the rounds")
+    iterate.add_argument("--seed", type=seed_int, default=0, help="seed of the labelled episodes and trials")
+    iterate.add_argument("--workers", type=workers_option, help="worker processes (default: all cores)")
+    iterate.add_argument("--resume", action="store_true", help="continue an interrupted iteration in --out")
+    iterate.add_argument("--json", action="store_true", help="print the rounds as one JSON object on stdout")
+    iterate.add_argument("--quiet", action="store_true", help="no progress messages")
+    iterate.set_defaults(handler=command_iterate)
+
+    curve = commands.add_parser("learning-curve", help="value and wins against the number of demonstrations",
+                                description="Train on 1, 2, 3 and 6 bundled scenes, then on 12, 24 and 48 of the "
+                                            "rollout expert's demonstrations; play every policy against the "
+                                            "default on the same paired trials; draw DIR/learning_curve.png.")
+    curve.add_argument("--out", type=output_folder, required=True, metavar="DIR", help="folder for the points")
+    curve.add_argument("--trials", type=trials_option, default=100, help="paired trials per point (default 100)")
+    curve.add_argument("--seed", type=seed_int, default=7, help="seed of the paired trials (default 7)")
+    curve.add_argument("--workers", type=workers_option, help="worker processes (default: all cores)")
+    curve.add_argument("--resume", action="store_true", help="continue an interrupted curve in --out")
+    curve.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    curve.add_argument("--quiet", action="store_true", help="no progress messages")
+    curve.set_defaults(handler=command_learning_curve)
 
     card = commands.add_parser("policy", help="describe a policy file: its card",
                                description="What a policy's weights mean, in words and units (seconds of bias "
@@ -300,11 +330,8 @@ def command_demos_show(args: argparse.Namespace) -> int:
 
 
 def command_train(args: argparse.Namespace) -> int:
-    from dataclasses import replace
-
     from firesim.demos import bundled_path
     from firesim.learning import train_policy
-    from learner.mmp import MaxMarginPlanner
     from plumbing.progress import Progress
 
     paths = args.demos or [str(bundled_path())]
@@ -312,44 +339,39 @@ def command_train(args: argparse.Namespace) -> int:
     with Progress(args.iterations, "MMP", enabled=None if not args.quiet else False) as bar:
         trained = train_policy(paths, args.iterations, regularization=args.regularization, step_size=args.step_size,
                                schedule=args.schedule, loss_scale=args.loss_scale, averaging=not args.no_averaging,
-                               inference=args.inference, on_iteration=lambda t: bar.advance())
-    planner, policy = trained.planner, trained.policy
+                               inference=args.inference, on_iteration=lambda t: bar.advance(), model=args.model)
     if args.record:
         from firesim import recording
 
         stream = recording.open_recording(args.record, recording.training_blueprint())
         try:
-            recording.record_training(stream, planner.objective_curve_, planner.agreement_curve_)
+            recording.record_training(stream, trained.planner.objective_curve_, trained.planner.agreement_curve_)
         finally:
             recording.close(stream)
-    policy.save(args.out)  # last, so a failing recording leaves no policy behind
-    by_agent = MaxMarginPlanner.agreement([replace(e, decision="agent") for e in trained.examples], planner.weights_)
-    result = {"iterations": args.iterations, "final_objective": planner.final_objective_,
-              "train_agreement": planner.train_agreement_, "train_agreement_by_agent": by_agent,
-              "weights": policy.weights_by_name(), "examples": len(trained.examples),
-              "decisions": sum(e.decisions for e in trained.examples), "seconds": trained.seconds,
-              "out": str(args.out)}
+    trained.policy.save(args.out)  # last, so a failing recording leaves no policy behind
+    result = dict(trained.report(), iterations=args.iterations, out=str(args.out))
     if args.json:
         print(strict_json(result))
-    else:
-        print(f"trained on {len(trained.examples)} demonstrations in {trained.seconds:.2f} s: objective "
-              f"{planner.final_objective_:.3f}, reproduces {planner.train_agreement_:.0%} of the demonstrated "
-              "decisions")
-        for name, weight in result["weights"].items():
-            print(f"  {name:>15} {weight:9.3f}")
-        print(f"policy written to {args.out}")
+        return 0
+    trees = f", {result['trees']} trees on top" if "trees" in result else ""
+    print(f"trained on {len(trained.examples)} demonstrations in {trained.seconds:.2f} s: objective "
+          f"{result['final_objective']:.3f}{trees}, reproduces {result['train_agreement']:.0%} of the demonstrated "
+          "decisions")
+    for name, weight in result["weights"].items():
+        print(f"  {name:>15} {weight:9.3f}")
+    print(f"policy written to {args.out}")
     return 0
 
 
 def _checked_policy(spec: str, option: str) -> str:
     """Validate a policy option now (a file is loaded once here); workers load it again by name."""
-    from firesim.named_policies import resolve_policy
+    from firesim.named_policies import absolute, resolve_policy
 
     try:
         resolve_policy(spec)
     except InputError as exc:
         raise InputError(f"{option}: {exc}") from None
-    return spec if spec in ("default", "expert") else str(Path(spec).resolve())
+    return absolute(spec)
 
 
 def command_compare(args: argparse.Namespace) -> int:
@@ -412,13 +434,52 @@ def command_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def command_iterate(args: argparse.Namespace) -> int:
+    from firesim.iteration import Iteration
+
+    def say(text: str) -> None:
+        if not args.quiet:
+            print(text, file=sys.stderr, flush=True)
+
+    rows = Iteration(args.out, args.seed, workers=args.workers, resume=args.resume, say=say).run(args.rounds)
+    if args.json:
+        print(strict_json({"rounds": rows, "out": str(args.out)}))
+        return 0
+    print(f"{'round':>5} {'demos':>6} {'learned':>8} {'planner':>8} {'default':>8} {'wins':>5} {'seconds':>8}")
+    for row in rows:
+        planner = "-" if row["mean_expert"] is None else f"{row['mean_expert']:.3f}"
+        print(f"{row['round']:>5} {row['demonstrations']:>6} {row['mean_policy']:>8.3f} {planner:>8} "
+              f"{row['mean_default']:>8.3f} {row['wins_vs_default']:>5} {row['seconds']:>8.0f}")
+    print(f"policies and results in {args.out}/round_*/; rows in {args.out}/rounds.jsonl")
+    return 0
+
+
+def command_learning_curve(args: argparse.Namespace) -> int:
+    from firesim.learning_curve import learning_curve
+
+    def say(text: str) -> None:
+        if not args.quiet:
+            print(text, file=sys.stderr, flush=True)
+
+    result = learning_curve(args.out, args.trials, args.seed, workers=args.workers, resume=args.resume, say=say)
+    if args.json:
+        print(strict_json(result))
+        return 0
+    print(f"{'demos':>5} {'source':>7} {'mean':>6} {'95% interval':>15} {'wins':>5}")
+    for p in result["points"]:
+        print(f"{p['demonstrations']:>5} {p['source']:>7} {p['mean_policy']:>6.3f} "
+              f"[{p['ci95'][0]:.3f}, {p['ci95'][1]:.3f}] {p['wins']:>5}")
+    print(f"default {result['points'][0]['mean_default']:.3f}; picture {result['picture']}")
+    return 0
+
+
 def command_policy(args: argparse.Namespace) -> int:
     from firesim.features import FEATURE_NAMES
     from firesim.policy_card import card, card_text, draw_card
-    from learner.policy import LinearPolicy
+    from learner.boosting import load_policy
 
     refuse_overwriting_inputs({"--png": args.png}, {"POLICY.yaml": [Path(args.policy_file)]})
-    info = card(LinearPolicy.load(args.policy_file, domain="firesim", known_features=FEATURE_NAMES))
+    info = card(load_policy(args.policy_file, domain="firesim", known_features=FEATURE_NAMES))
     if args.png:
         draw_card(info, args.png)
     if args.json:

@@ -9,7 +9,7 @@ import numpy as np
 
 from firesim.batch import run_batch
 from firesim.environment import EpisodeSeeds, Layout, SimConfig, WorldModel
-from firesim.named_policies import resolve_policy
+from firesim.named_policies import PLANNER, policy_file, resolve_policy
 from firesim.simulation import controller_for, make_simulation
 from firesim.world import World, generate_world
 from firesim.world_files import load_world
@@ -71,7 +71,7 @@ def fire_trials(indices: list[int], seeds: list[int], spec: FireTrialSpec) -> li
 
 def _controllers(name: str, count: int) -> list:
     """One controller for all of a policy's episodes; the expert plans each episode on its own."""
-    if name == "expert":
+    if name == "expert" or name.startswith(PLANNER):  # a planner keeps its episode's plan
         return [controller_for(resolve_policy(name)) for _ in range(count)]
     return [controller_for(resolve_policy(name))] * count
 
@@ -104,8 +104,8 @@ def compare(spec: FireTrialSpec, trials: int, seed: int, out: Path, executor: st
 
 def policy_digests(spec: FireTrialSpec) -> dict[str, str]:
     """sha256 of each policy file of the comparison: a resumed batch must use the same policies."""
-    return {role: file_digest(name) for role, name in (("policy", spec.policy), ("baseline", spec.baseline))
-            if name not in ("default", "expert")}
+    roles = (("policy", spec.policy), ("baseline", spec.baseline))
+    return {role: file_digest(policy_file(name)) for role, name in roles if policy_file(name) is not None}
 
 
 def summarise(spec: FireTrialSpec, out: Path, seed: int) -> dict:
@@ -125,7 +125,8 @@ def summarise(spec: FireTrialSpec, out: Path, seed: int) -> dict:
 
 
 def _label(name: str) -> str:
-    return Path(name).stem if name not in ("default", "expert") else name
+    path = policy_file(name)
+    return name if path is None else ("planner:" if name.startswith(PLANNER) else "") + Path(path).stem
 
 
 def record_trial(spec: FireTrialSpec, index: int, seed: int, path: Path) -> dict[str, float]:

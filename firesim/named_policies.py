@@ -6,16 +6,22 @@ import the expert, which drives the simulation.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from firesim.expert import Expert
 from firesim.features import FEATURE_NAMES
+from firesim.improvement import RolloutPlanner
 from firesim.policy import DefaultPolicy
+from learner.boosting import BoostedPolicy, load_policy
 from learner.policy import LinearPolicy
 
-POLICY_HELP = "default (nearest fire), expert (plans with the true fire model) or a policy file (YAML)"
+POLICY_HELP = ("default (nearest fire), expert (plans with the true fire model), a policy file (YAML, linear or "
+               "boosted) or planner:POLICY.yaml (rollouts on that policy's market)")
+PLANNER = "planner:"
 
 
-def resolve_policy(spec: str) -> DefaultPolicy | Expert | LinearPolicy:
-    """A fresh policy for one episode from its name: default, expert or a file.
+def resolve_policy(spec: str) -> DefaultPolicy | Expert | LinearPolicy | BoostedPolicy | RolloutPlanner:
+    """A fresh policy for one episode from its name: default, expert, a file or planner:FILE.
 
     Policy files are validated on load (plumbing.inputs.InputError names the file and field).
     """
@@ -23,4 +29,22 @@ def resolve_policy(spec: str) -> DefaultPolicy | Expert | LinearPolicy:
         return DefaultPolicy()
     if spec == "expert":
         return Expert()
-    return LinearPolicy.load(spec, domain="firesim", known_features=FEATURE_NAMES)
+    if spec.startswith(PLANNER):
+        return RolloutPlanner(load_policy(spec.removeprefix(PLANNER), domain="firesim", known_features=FEATURE_NAMES),
+                              name=spec)
+    return load_policy(spec, domain="firesim", known_features=FEATURE_NAMES)
+
+
+def policy_file(spec: str) -> str | None:
+    """The file a policy name reads, if any."""
+    if spec in ("default", "expert"):
+        return None
+    return spec.removeprefix(PLANNER)
+
+
+def absolute(spec: str) -> str:
+    """The name with its file made absolute (workers may run elsewhere)."""
+    path = policy_file(spec)
+    if path is None:
+        return spec
+    return (PLANNER if spec.startswith(PLANNER) else "") + str(Path(path).resolve())

@@ -55,6 +55,12 @@ class ResponderPhysics:
     def positions(self) -> np.ndarray:
         return self._channel.positions().copy()
 
+    def place(self, positions: np.ndarray) -> None:
+        """Put the bodies at these positions, at rest (a space reused for another future)."""
+        for body, (x, y) in zip(self.bodies, positions, strict=True):
+            body.position = (float(x), float(y))
+            body.velocity = (0.0, 0.0)
+
     def __deepcopy__(self, memo: dict) -> ResponderPhysics:
         """A copy with its own pymunk space (pymunk copies spaces whole, bodies in order)."""
         clone = object.__new__(ResponderPhysics)

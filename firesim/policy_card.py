@@ -9,11 +9,17 @@ from pathlib import Path
 import numpy as np
 
 from firesim.features import FEATURE_MEANINGS
+from learner.boosting import BoostedPolicy
 from learner.policy import LinearPolicy
 
 
-def card(policy: LinearPolicy) -> dict:
-    """features (name, weight, meaning, in words), weights by name, training settings."""
+def card(policy: LinearPolicy | BoostedPolicy) -> dict:
+    """features (name, weight, meaning, in words), weights by name, training settings; a boosted
+    policy's card is its linear part, with the count of its trees' splits on each feature."""
+    if isinstance(policy, BoostedPolicy):
+        weights = policy.weights if policy.weights is not None else np.zeros(len(policy.feature_names))
+        info = card(LinearPolicy(policy.domain, policy.feature_names, weights, policy.training, policy.name))
+        return dict(info, trees=len(policy.trees), splits_per_feature=policy.importance())
     features = []
     for name, weight in zip(policy.feature_names, policy.weights, strict=True):
         meaning = FEATURE_MEANINGS.get(name, "a feature of the task")
@@ -36,6 +42,9 @@ def card_text(info: dict) -> str:
     for feature in sorted(info["features"], key=lambda f: -abs(f["weight"])):
         lines.append(f"  {feature['name']:>17} {feature['weight']:+8.2f} s   {feature['in_words']}")
         lines.append(f"  {'':>17} {'':>8}     (unit: {feature['meaning']})")
+    if "trees" in info:
+        used = ", ".join(f"{n} {k}" for n, k in info["splits_per_feature"].items() if k)
+        lines.append(f"plus {info['trees']} regression trees (LEARCH) added to that sum; their splits: {used or 'none'}")
     training = info["training"]
     if training:
         settings = ", ".join(f"{k} {v}" for k, v in training.items() if k != "demonstrations")

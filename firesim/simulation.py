@@ -37,8 +37,9 @@ class TickEvents:
 
 
 def controller_for(policy: Policy | Expert | None) -> MarketController | Expert:
-    """The expert controls by itself; any other policy steers the market with its bias."""
-    return policy if isinstance(policy, Expert) else MarketController(policy)
+    """A planner (the expert, a rollout planner: anything that decides) controls by itself; any
+    other policy steers the market with its bias."""
+    return policy if callable(getattr(policy, "decide", None)) else MarketController(policy)
 
 
 class Simulation:

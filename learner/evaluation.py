@@ -88,9 +88,18 @@ def _row_problem(row: Any, seeds: list[int] | None) -> str:
         if row.get("seed") != seeds[row["trial"]]:
             return f"trial {row['trial']} has seed {short_repr(row.get('seed'))}, expected {seeds[row['trial']]}"
     for key, value in row.items():
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            return f"{short_repr(key)} is {short_repr(value)}, expected a finite number"
+        if not _finite(value):
+            return f"{short_repr(key)} is {short_repr(value)}, expected a finite number (or lists of them)"
     return ""
+
+
+def _finite(value: Any) -> bool:
+    """A finite number, or a list or mapping of them (rows may carry structured results)."""
+    if isinstance(value, list):
+        return all(_finite(v) for v in value)
+    if isinstance(value, dict):
+        return all(_finite(v) for v in value.values())
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
 
 
 def read_settings(folder: Path) -> dict | None:

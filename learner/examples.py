@@ -54,16 +54,23 @@ class AllocationExample:
         Returns (Fμ*, l(μ*), base(μ*) - base(μ_i)); the last is the fixed part of the score gap,
         which the objective needs and the subgradient does not.
         """
-        profits = self.base + (self.features @ w)[None, :]
-        wrong = np.ones_like(profits)
-        demo_agents = np.flatnonzero(self.demonstrated != UNASSIGNED)
-        if self.decision == "task":
-            wrong[:, self.demonstrated[demo_agents]] = 0.0  # any agent on a demonstrated task is right
-        else:
-            wrong[demo_agents, self.demonstrated[demo_agents]] = 0.0
-        allocation = self._solve(profits + loss_scale * wrong)
+        allocation = self.allocate_with_bias(self.features @ w, loss_scale)
         return (self._features_of(allocation), loss_scale * self.hamming(allocation),
                 self._base_of(allocation) - self._base_of(self.demonstrated))
+
+    def allocate_with_bias(self, bias: np.ndarray, loss_scale: float = 0.0) -> np.ndarray:
+        """The market's allocation on reward - cost + bias (per task) + loss_scale x loss: what a
+        learner of any bias, linear or not (`learner.boosting`), asks of an example."""
+        profits = self.base + np.asarray(bias, dtype=float)[None, :]
+        if loss_scale:
+            wrong = np.ones_like(profits)
+            demo_agents = np.flatnonzero(self.demonstrated != UNASSIGNED)
+            if self.decision == "task":
+                wrong[:, self.demonstrated[demo_agents]] = 0.0  # any agent on a demonstrated task is right
+            else:
+                wrong[demo_agents, self.demonstrated[demo_agents]] = 0.0
+            profits = profits + loss_scale * wrong
+        return self._solve(profits)
 
     def predict(self, w: np.ndarray) -> np.ndarray:
         return self._solve(self.base + (self.features @ w)[None, :])

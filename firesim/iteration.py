@@ -1,0 +1,202 @@
+"""Expert iteration (`firesim iterate`): rollouts on the learned market as the teacher, DAgger
+on the states the learned policy visits, MMP again, round after round.
+
+Round 0 is the policy learned from the six bundled scenes. Round k plays episodes with round
+k-1's policy, labels states on the way with a rollout planner whose base policy is round
+k-1's market (`firesim.improvement`), adds the labels to every earlier round's demonstrations
+(the six scenes included) and trains round k on them all. Every round is measured on the same
+paired evaluation trials against the default, and its planner on the first of them.
+
+DIR/round_k/ holds policy.yaml, demos.yaml (the labels so far), labels/ (the labelled
+episodes, resumable) and the comparisons evaluation/ and planner/; DIR/rounds.jsonl has a row
+per finished round.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from firesim.demos import Demonstration, Scene, bundled_path, load_demos, save_demos
+from firesim.environment import EpisodeSeeds, SimConfig
+from firesim.evaluation import FireTrialSpec, compare
+from firesim.features import FEATURE_NAMES
+from firesim.improvement import PlannerSettings, RolloutPlanner
+from firesim.learning import train_policy
+from firesim.named_policies import PLANNER, resolve_policy
+from firesim.simulation import make_simulation
+from firesim.world import generate_world
+from learner import LinearPolicy
+from learner.evaluation import TrialLog, TrialRunner, file_digest, read_rows, trial_seeds
+from plumbing.inputs import InputError, atomic_write_text, strict_json
+
+
+@dataclass(frozen=True)
+class IterationSettings:
+    label_episodes: int = 12  # episodes of the last round's policy labelled per round
+    labels_per_episode: int = 4
+    label_every: int = 25  # ticks between the labelled states of an episode (while something burns)
+    evaluation_trials: int = 100  # paired trials of each round's policy against the default
+    planner_trials: int = 4  # of those, the ones its planner also plays (a planned episode takes ~40 s)
+    iterations: int = 500  # of MMP for round 0
+    refine_iterations: int = 100  # of MMP for round k, from round k-1's weights (DAgger updates the policy)
+    refine_step: float = 2.0  # seconds of bias per unit of feature and step
+    planner: PlannerSettings = field(default_factory=lambda: PlannerSettings(samples=32, swaps=2))
+
+
+@dataclass(frozen=True)
+class LabelSpec:
+    policy: str  # the policy file whose episodes are labelled (and the planner's base)
+    planner: PlannerSettings
+    labels_per_episode: int
+    label_every: int
+    ticks: int = 500
+
+
+def label_episodes(indices: list[int], seeds: list[int], spec: LabelSpec) -> list[dict]:
+    """Trial function: play each seed's episode with the policy and label states on the way
+    with the planner's allocation (a row per episode, JSON)."""
+    rows = []
+    for index, seed in zip(indices, seeds, strict=True):
+        policy = resolve_policy(spec.policy)
+        planner = RolloutPlanner(policy, spec.planner)
+        sim = make_simulation(seed, replace(SimConfig(), ticks=spec.ticks), policy=policy)
+        labels = []
+        for _ in range(spec.ticks):
+            due = sim.tick % spec.label_every == spec.label_every // 2
+            if due and sim.burning.any() and len(labels) < spec.labels_per_episode:
+                allocation = planner.plan(sim.layout, sim.state, 0)
+                labels.append({"tick": sim.tick, "health": sim.health.tolist(),
+                               "burning": sim.burning.astype(int).tolist(), "agents": sim.positions.tolist(),
+                               "allocation": allocation.tolist(),
+                               "deviates": int(not np.array_equal(allocation, planner.last_base))})
+            sim.step()
+        rows.append({"trial": index, "seed": seed, "labels": labels})
+    return rows
+
+
+def demonstrations_of(rows: list[dict], round_index: int) -> list[Demonstration]:
+    """The labels as demonstrations in their episodes' worlds (generated from the seeds again)."""
+    demos = []
+    for row in sorted(rows, key=lambda r: r["trial"]):
+        world = generate_world(18, EpisodeSeeds.from_seed(row["seed"]).world)
+        for label in row["labels"]:
+            allocation = np.array(label["allocation"], dtype=np.int64)
+            if (allocation < 0).any() or len(set(allocation.tolist())) != len(allocation):
+                continue  # a demonstration gives every responder its own task
+            scene = Scene(world, np.array(label["health"]), np.array(label["burning"], dtype=bool),
+                          np.array(label["agents"]))
+            name = f"round{round_index}-trial{row['trial']}"
+            demos.append(Demonstration(scene, allocation, name=f"{name}-t{label['tick']}", world_name=name,
+                                       note="the rollout planner's allocation on a state the last policy visited"))
+    return demos
+
+
+class Iteration:
+    """The rounds of `firesim iterate` in one folder (resumable round by round, trial by trial)."""
+
+    def __init__(self, out: Path, seed: int, settings: IterationSettings = IterationSettings(),
+                 workers: int | None = None, resume: bool = False,
+                 say: Callable[[str], None] = lambda text: None) -> None:
+        self.out, self.seed, self.settings, self.workers, self.say = out, seed, settings, workers, say
+        self.rounds_path = out / "rounds.jsonl"
+        if self.rounds_path.exists() and not resume:
+            raise InputError(f"{out} already holds rounds.jsonl; use --resume to continue it or choose another folder")
+        stored = out / "settings.json"
+        wanted = {"seed": seed, "settings": asdict(settings)}
+        if resume and stored.exists():
+            import json
+
+            if json.loads(stored.read_text()) != wanted:
+                raise InputError(f"{out} was started with other settings: resume it with those, or choose another "
+                                 "folder")
+        out.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(stored, strict_json(wanted, indent=1))
+        self.rows = read_rows(self.rounds_path) if self.rounds_path.exists() else []
+        streams = np.random.SeedSequence(seed).generate_state(2)
+        self.evaluation_seed, self.label_seed = int(streams[0]), int(streams[1])
+
+    def run(self, rounds: int) -> list[dict]:
+        for k in range(rounds + 1):
+            if any(r["round"] == k for r in self.rows):
+                continue
+            start = time.perf_counter()
+            folder = self.out / f"round_{k}"
+            folder.mkdir(exist_ok=True)
+            demos_so_far = self._demonstrations(k, folder)
+            policy = folder / "policy.yaml"
+            if not policy.exists():
+                self._train(k, folder, policy)
+            row = self._measure(k, folder, policy, demos_so_far)
+            row["seconds"] = round(time.perf_counter() - start, 1)
+            self.rows.append(row)
+            with open(self.rounds_path, "a", encoding="utf-8") as handle:
+                handle.write(strict_json(row) + "\n")
+            self.say(f"round {k}: learned {row['mean_policy']:.3f} (wins {row['wins_vs_default']}), planner "
+                     f"{row['mean_expert'] if row['mean_expert'] is None else round(row['mean_expert'], 3)}, "
+                     f"default {row['mean_default']:.3f}, {row['demonstrations']} demonstrations, "
+                     f"{row['seconds']:.0f} s")
+        return sorted(self.rows, key=lambda r: r["round"])
+
+    def _train(self, k: int, folder: Path, policy: Path) -> None:
+        """Round 0 from the six scenes; round k from round k-1's weights on the scenes and every
+        label so far (started from scratch, MMP finds another of the many weights that fit
+        the scenes, and loses what round k-1 had: 0.660 -> 0.637 in our runs)."""
+        if k == 0:
+            train_policy([bundled_path()], self.settings.iterations).policy.save(policy)
+            return
+        previous = LinearPolicy.load(self.out / f"round_{k - 1}" / "policy.yaml", "firesim", FEATURE_NAMES)
+        train_policy([bundled_path(), folder / "demos.yaml"], self.settings.refine_iterations,
+                     step_size=self.settings.refine_step, initial_weights=previous.weights).policy.save(policy)
+
+    def _demonstrations(self, k: int, folder: Path) -> int:
+        """Label round k's states (k >= 1) and write every round's labels so far; the count
+        of demonstrations round k trains on."""
+        scenes = len(load_demos(bundled_path()).demonstrations)
+        if k == 0:
+            return scenes
+        previous = self.out / f"round_{k - 1}" / "policy.yaml"
+        spec = LabelSpec(str(previous.resolve()), self.settings.planner, self.settings.labels_per_episode,
+                         self.settings.label_every)
+        seeds = trial_seeds(self.label_seed + k, self.settings.label_episodes)
+        log_settings = {"round": k, "policy": file_digest(previous), "spec": asdict(spec) | {"policy": "previous"}}
+        runner = TrialRunner("local", self.workers, None, len(seeds))
+        try:
+            log = TrialLog(folder / "labels", log_settings, True, seeds)
+            try:
+                missing = [i for i in range(len(seeds)) if i not in log.rows]
+                self.say(f"round {k}: labelling {len(missing)} episodes of round {k - 1}'s policy with its planner")
+                for row in runner.run(label_episodes, spec, seeds, missing, 1):
+                    log.add(row)
+            finally:
+                log.close()
+        finally:
+            runner.close()
+        demos = []
+        for j in range(1, k + 1):
+            demos += demonstrations_of(read_rows(self.out / f"round_{j}" / "labels" / "trials.jsonl"), j)
+        save_demos(demos, folder / "demos.yaml")
+        return scenes + len(demos)
+
+    def _measure(self, k: int, folder: Path, policy: Path, demonstrations: int) -> dict:
+        settings = self.settings
+        self.say(f"round {k}: {settings.evaluation_trials} paired trials against the default")
+        learned = compare(FireTrialSpec(str(policy.resolve()), "default"), settings.evaluation_trials,
+                          self.evaluation_seed, folder / "evaluation", workers=self.workers, resume=True)
+        row = {"round": k, "demonstrations": demonstrations, "mean_policy": learned["mean_policy"],
+               "mean_default": learned["mean_baseline"], "wins_vs_default": learned["wins"],
+               "p_vs_default": learned["p_value"], "mean_expert": None, "planner_trials": 0}
+        if k >= 1:
+            base = (self.out / f"round_{k - 1}" / "policy.yaml").resolve()
+            self.say(f"round {k}: its planner on the first {settings.planner_trials} of those trials")
+            planned = compare(FireTrialSpec(PLANNER + str(base), "default"), settings.planner_trials,
+                              self.evaluation_seed, folder / "planner", workers=self.workers, resume=True)
+            same = [r["policy"] for r in read_rows(folder / "evaluation" / "trials.jsonl")
+                    if r["trial"] < settings.planner_trials]
+            row.update(mean_expert=planned["mean_policy"], planner_trials=settings.planner_trials,
+                       mean_policy_on_planner_trials=float(np.mean(same)))
+        return row
