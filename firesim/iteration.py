@@ -116,7 +116,7 @@ class Iteration:
                                  "folder")
         out.mkdir(parents=True, exist_ok=True)
         atomic_write_text(stored, strict_json(wanted, indent=1))
-        self.rows = read_rows(self.rounds_path) if self.rounds_path.exists() else []
+        self.rows = _read_rounds(self.rounds_path)
         streams = np.random.SeedSequence(seed).generate_state(2)
         self.evaluation_seed, self.label_seed = int(streams[0]), int(streams[1])
 
@@ -200,3 +200,26 @@ class Iteration:
             row.update(mean_expert=planned["mean_policy"], planner_trials=settings.planner_trials,
                        mean_policy_on_planner_trials=float(np.mean(same)))
         return row
+
+
+def _read_rounds(path: Path) -> list[dict]:
+    """The finished rounds (a last line torn by an interruption is dropped; another bad line is an error)."""
+    import json
+
+    if not path.exists():
+        return []
+    lines = path.read_text(encoding="utf-8").split("\n")
+    rows = []
+    for number, line in enumerate(lines, 1):
+        if not line.strip():
+            continue
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:
+            if number == len(lines):
+                continue
+            raise InputError(f"{path}: line {number}: not a JSON row; remove the line or use another folder") from None
+        if not isinstance(row, dict) or not isinstance(row.get("round"), int):
+            raise InputError(f"{path}: line {number}: expected a row with a round; remove it or use another folder")
+        rows.append(row)
+    return rows

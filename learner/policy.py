@@ -43,8 +43,10 @@ class LinearPolicy:
     @staticmethod
     def load(path: str | Path, domain: str, known_features: tuple[str, ...] | None = None) -> LinearPolicy:
         """Load and validate a policy file for `domain`; its features must be among `known_features`."""
-        top = Fields(read_yaml(path), path, known=("version", "domain", "features", "weights", "training"))
+        top = Fields(read_yaml(path), path, known=("version", "domain", "model", "features", "weights", "training"))
         top.expect_header(POLICY_VERSION, domain, "policy")
+        if top.get("model", str, "linear or boosted", "linear") != "linear":
+            raise top.error("model", "expected linear or boosted")
         names = top.get("features", _names, "a non-empty list of distinct feature names")
         weights = top.get("weights", lambda v: np.array([finite_number(x) for x in as_list(v)]),
                           "a list of finite numbers")

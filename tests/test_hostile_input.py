@@ -17,7 +17,9 @@ from hypothesis import strategies as st
 
 from firesim.cli import main as firesim_main
 from firesim.demos import load_demos
+from firesim.features import FEATURE_NAMES
 from firesim.world_files import load_world
+from learner.boosting import load_policy
 from learner.policy import LinearPolicy
 from plumbing.inputs import MAX_DEPTH, InputError, read_json, read_yaml
 from strategy_game.cli import main as game_main
@@ -54,13 +56,15 @@ def test_every_bad_file_is_one_line_naming_it_and_nothing_is_written(case, tmp_p
 # ------------------------------------------------------------------ generated hostile files
 
 LOADERS = {"world": load_world, "firedemos": load_demos, "gamedemos": load_game_demos,
-           "firepolicy": lambda p: LinearPolicy.load(p, "firesim")}
+           "firepolicy": lambda p: LinearPolicy.load(p, "firesim"),
+           "boostedpolicy": lambda p: load_policy(p, "firesim", FEATURE_NAMES)}
 scalars = st.one_of(st.none(), st.booleans(), st.integers(-10**6, 10**6), st.floats(allow_nan=True),
                     st.text(max_size=12), st.integers(10**30, 10**40))
 documents = st.recursive(scalars, lambda children: st.one_of(
     st.lists(children, max_size=5), st.dictionaries(st.sampled_from(
         ["version", "size", "buildings", "domain", "examples", "features", "weights", "id", "polygon", "center",
-         "scene", "world", "agents", "allocation", "advantages", "offense", "defense", "holes", "parts", "x"]),
+         "scene", "world", "agents", "allocation", "advantages", "offense", "defense", "holes", "parts", "x",
+         "trees", "feature", "threshold", "left", "right", "value"]),
         children, max_size=6)), max_leaves=30)
 
 
@@ -68,8 +72,10 @@ documents = st.recursive(scalars, lambda children: st.one_of(
 @given(kind=st.sampled_from(sorted(LOADERS)), document=documents, header=st.booleans())
 def test_any_structure_in_any_file_is_accepted_or_an_input_error(tmp_path, kind, document, header):
     if header and isinstance(document, dict):
-        document = {"version": 1, "domain": {"firedemos": "firesim", "firepolicy": "firesim",
+        document = {"version": 1, "domain": {"firedemos": "firesim", "firepolicy": "firesim", "boostedpolicy": "firesim",
                                              "gamedemos": "strategy_game"}.get(kind), **document}
+        if kind == "boostedpolicy":
+            document.setdefault("model", "boosted")
     path = tmp_path / f"{kind}.yaml"
     path.write_text(yaml.safe_dump(document))
     try:

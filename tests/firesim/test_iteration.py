@@ -1,0 +1,122 @@
+"""Beyond the paper's learner: the rollout planner, expert iteration, the learning curve and the
+boosted model, at small scale (the full-scale figures are in the README and `firesim iterate`)."""
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from firesim import learning_curve as curve_module
+from firesim.cli import main
+from firesim.improvement import PlannerSettings, RolloutPlanner
+from firesim.iteration import Iteration, IterationSettings, LabelSpec, demonstrations_of, label_episodes
+from firesim.learning import train_policy
+from firesim.simulation import SimConfig, make_simulation
+from learner.boosting import BoostedPolicy, load_policy
+from plumbing.inputs import InputError
+
+QUICK = PlannerSettings(horizon=20, commit=5, samples=2, swaps=1)
+
+
+@pytest.fixture(scope="module")
+def learned(tmp_path_factory):
+    path = tmp_path_factory.mktemp("policy") / "learned.yaml"
+    train_policy().policy.save(path)
+    return path
+
+
+def test_a_planner_that_never_deviates_plays_its_base_policys_episode(learned):
+    policy = load_policy(learned, "firesim")
+    planned = make_simulation(3, SimConfig(), policy=RolloutPlanner(policy, replace(QUICK, min_gain=np.inf)))
+    alone = make_simulation(3, SimConfig(), policy=policy)
+    for _ in range(80):
+        planned.step()
+        alone.step()
+        assert np.array_equal(planned.targets, alone.targets)
+    assert planned.value_remaining == alone.value_remaining
+
+
+def test_planning_leaves_the_episode_as_it_was(learned):
+    """Futures have their own streams and bodies: planning at a state changes nothing of it."""
+    policy = load_policy(learned, "firesim")
+    sim = make_simulation(5, SimConfig(), policy=policy)
+    twin = make_simulation(5, SimConfig(), policy=policy)
+    for _ in range(30):
+        sim.step()
+        twin.step()
+    planner = RolloutPlanner(policy, QUICK)
+    candidates = planner.candidates(sim.layout, 0, planner.plan(sim.layout, sim.state, 0))
+    assert len({tuple(c) for c in candidates}) == len(candidates)  # distinct, the base allocation first
+    assert np.array_equal(candidates[0], planner.last_base)
+    for _ in range(40):
+        sim.step()
+        twin.step()
+    assert sim.value_remaining == twin.value_remaining
+
+
+def test_labels_become_demonstrations_in_their_episodes_worlds(learned):
+    spec = LabelSpec(str(learned), QUICK, labels_per_episode=2, label_every=20)
+    rows = label_episodes([0, 1], [11, 12], spec)
+    assert json.loads(json.dumps(rows)) == rows  # plain JSON rows, as trial logs hold them
+    demos = demonstrations_of(rows, 1)
+    assert 1 <= len(demos) <= 4
+    world = make_simulation(11, SimConfig()).world
+    first = next(d for d in demos if "trial0" in d.name)
+    assert [b.id for b in first.scene.world.buildings] == [b.id for b in world.buildings]
+    assert (first.scene.health[first.allocation] > 0).all()
+
+
+def small_iteration(out, resume=False):
+    settings = IterationSettings(label_episodes=2, labels_per_episode=2, label_every=30, evaluation_trials=4,
+                                 planner_trials=1, iterations=50, refine_iterations=20, planner=QUICK)
+    return Iteration(out, 3, settings, workers=1, resume=resume)
+
+
+def test_iteration_writes_every_round_and_resumes_without_redoing_them(tmp_path):
+    rows = small_iteration(tmp_path).run(1)
+    assert [r["round"] for r in rows] == [0, 1]
+    for key in ("demonstrations", "mean_policy", "mean_expert", "mean_default", "wins_vs_default", "seconds"):
+        assert key in rows[1]
+    assert rows[0]["mean_expert"] is None and rows[1]["planner_trials"] == 1
+    assert rows[1]["demonstrations"] > rows[0]["demonstrations"] == 6
+    for name in ("policy.yaml", "demos.yaml"):
+        assert (tmp_path / "round_1" / name).exists()
+    written = (tmp_path / "rounds.jsonl").read_text()
+    with pytest.raises(InputError, match="--resume"):
+        small_iteration(tmp_path)
+    assert small_iteration(tmp_path, resume=True).run(1) == rows
+    assert (tmp_path / "rounds.jsonl").read_text() == written
+
+
+def test_the_learning_curve_draws_its_points(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(curve_module, "POINTS", ((1, "scenes"), (2, "expert")))
+    assert main(["learning-curve", "--out", str(tmp_path), "--trials", "3", "--workers", "1", "--json",
+                 "--quiet"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert [p["demonstrations"] for p in result["points"]] == [1, 2]
+    for point in result["points"]:
+        assert {"demonstrations", "source", "wins", "mean_policy", "ci95"} <= set(point)
+        assert point["ci95"][0] <= point["mean_policy"] <= point["ci95"][1]
+    assert (tmp_path / "learning_curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_train_boosted_writes_trees_that_run_and_describe_themselves(tmp_path, capsys):
+    out = tmp_path / "boosted.yaml"
+    assert main(["train", "--model", "boosted", "--out", str(out), "--json", "--quiet"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["model"] == "boosted" and report["trees"] >= 1 and report["train_agreement"] == 1.0
+    policy = load_policy(out, "firesim")
+    assert isinstance(policy, BoostedPolicy) and len(policy.trees) == report["trees"]
+    assert main(["run", "--policy", str(out), "--ticks", "30", "--json", "--quiet"]) == 0
+    assert 0 <= json.loads(capsys.readouterr().out)["value_remaining"] <= 1
+    assert main(["policy", str(out), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["trees"] == report["trees"]
+
+
+def test_a_planner_policy_by_name_plays_in_compare(tmp_path, learned, capsys):
+    assert main(["compare", "--policy", f"planner:{learned}", "--trials", "1", "--ticks", "40", "--workers", "1",
+                 "--out", str(tmp_path / "cmp"), "--json", "--quiet"]) == 0
+    assert json.loads(capsys.readouterr().out)["trials"] == 1
+    assert main(["compare", "--policy", "planner:nowhere.yaml", "--trials", "1", "--out",
+                 str(tmp_path / "cmp2"), "--quiet"]) == 2
