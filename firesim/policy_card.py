@@ -44,7 +44,8 @@ def card_text(info: dict) -> str:
         lines.append(f"  {'':>17} {'':>8}     (unit: {feature['meaning']})")
     if "trees" in info:
         used = ", ".join(f"{n} {k}" for n, k in info["splits_per_feature"].items() if k)
-        lines.append(f"plus {info['trees']} regression trees (LEARCH) added to that sum; their splits: {used or 'none'}")
+        lines.append(f"plus {info['trees']} regression trees (LEARCH) added to that sum; their splits: "
+                     f"{used or 'none'}")
     training = info["training"]
     if training:
         settings = ", ".join(f"{k} {v}" for k, v in training.items() if k != "demonstrations")

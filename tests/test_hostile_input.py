@@ -72,8 +72,9 @@ documents = st.recursive(scalars, lambda children: st.one_of(
 @given(kind=st.sampled_from(sorted(LOADERS)), document=documents, header=st.booleans())
 def test_any_structure_in_any_file_is_accepted_or_an_input_error(tmp_path, kind, document, header):
     if header and isinstance(document, dict):
-        document = {"version": 1, "domain": {"firedemos": "firesim", "firepolicy": "firesim", "boostedpolicy": "firesim",
-                                             "gamedemos": "strategy_game"}.get(kind), **document}
+        domains = {"firedemos": "firesim", "firepolicy": "firesim", "boostedpolicy": "firesim",
+                   "gamedemos": "strategy_game"}
+        document = {"version": 1, "domain": domains.get(kind), **document}
         if kind == "boostedpolicy":
             document.setdefault("model", "boosted")
     path = tmp_path / f"{kind}.yaml"
