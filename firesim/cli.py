@@ -159,6 +159,9 @@ def build_parser() -> argparse.ArgumentParser:
     iterate.add_argument("--rounds", type=rounds_option, required=True, help="rounds after round 0 (1-20)")
     iterate.add_argument("--out", type=output_folder, required=True, metavar="DIR", help="folder for the rounds")
     iterate.add_argument("--seed", type=seed_int, default=0, help="seed of the labelled episodes and trials")
+    iterate.add_argument("--teach", choices=("choice", "values"), default="choice",
+                         help="what a label teaches: the planner's choice (default) or the values of every candidate "
+                              "it weighed (cost-sensitive)")
     iterate.add_argument("--workers", type=workers_option, help="worker processes (default: all cores)")
     iterate.add_argument("--resume", action="store_true", help="continue an interrupted iteration in --out")
     iterate.add_argument("--json", action="store_true", help="print the rounds as one JSON object on stdout")
@@ -435,13 +438,14 @@ def command_demo(args: argparse.Namespace) -> int:
 
 
 def command_iterate(args: argparse.Namespace) -> int:
-    from firesim.iteration import Iteration
+    from firesim.iteration import Iteration, IterationSettings
 
     def say(text: str) -> None:
         if not args.quiet:
             print(text, file=sys.stderr, flush=True)
 
-    rows = Iteration(args.out, args.seed, workers=args.workers, resume=args.resume, say=say).run(args.rounds)
+    settings = IterationSettings(teach=args.teach)
+    rows = Iteration(args.out, args.seed, settings, workers=args.workers, resume=args.resume, say=say).run(args.rounds)
     if args.json:
         print(strict_json({"rounds": rows, "out": str(args.out)}))
         return 0

@@ -48,6 +48,8 @@ class RolloutPlanner:
         self._planned_at = -10**9
         self._fires_at_plan: np.ndarray | None = None
         self.last_base: np.ndarray | None = None  # the base policy's allocation at the last plan
+        self.last_candidates: np.ndarray | None = None  # what the last plan weighed, and their values (m²)
+        self.last_values: np.ndarray | None = None
 
     def decide(self, layout: Layout, state: BatchState, episodes: Sequence[int] | np.ndarray) -> np.ndarray:
         if len(episodes) != 1:
@@ -66,13 +68,14 @@ class RolloutPlanner:
     def plan(self, layout: Layout, state: BatchState, episode: int) -> np.ndarray:
         """The best allocation of the episode's current state."""
         base = self._controller.decide(layout, state, [episode])[0]
-        self.last_base = base
+        self.last_base, self.last_candidates, self.last_values = base, None, None
         if not state.burning[layout.buildings(episode)].any():
             return base
         candidates = self.candidates(layout, episode, base)
         if len(candidates) == 1:
             return base
         values = self.evaluate(layout, state, episode, candidates)
+        self.last_candidates, self.last_values = candidates, values
         gains = values - values[0]
         best = int(np.argmax(gains))
         return candidates[best] if gains[best] >= self.settings.min_gain else base

@@ -3,9 +3,12 @@ on the states the learned policy visits, MMP again, round after round.
 
 Round 0 is the policy learned from the six bundled scenes. Round k plays episodes with round
 k-1's policy, labels states on the way with a rollout planner whose base policy is round
-k-1's market (`firesim.improvement`), adds the labels to every earlier round's demonstrations
-(the six scenes included) and trains round k on them all. Every round is measured on the same
-paired evaluation trials against the default, and its planner on the first of them.
+k-1's market (`firesim.improvement`), adds the labels to every earlier round's (the six
+scenes included) and trains round k on them all, from round k-1's weights. A label teaches
+the planner's choice, or (`teach="values"`, cost-sensitive as in AggreVaTe) that its best
+candidate must beat each other candidate it weighed by what that one loses in its futures.
+Every round is measured on the same paired evaluation trials against the default, and its
+planner on the first of them.
 
 DIR/round_k/ holds policy.yaml, demos.yaml (the labels so far), labels/ (the labelled
 episodes, resumable) and the comparisons evaluation/ and planner/; DIR/rounds.jsonl has a row
@@ -21,17 +24,20 @@ from pathlib import Path
 
 import numpy as np
 
-from firesim.demos import Demonstration, Scene, bundled_path, load_demos, save_demos
+from firesim.demos import Demonstration, Scene, ScenePricer, bundled_path, load_demos, save_demos
 from firesim.environment import EpisodeSeeds, SimConfig
 from firesim.evaluation import FireTrialSpec, compare
 from firesim.features import FEATURE_NAMES
 from firesim.improvement import PlannerSettings, RolloutPlanner
-from firesim.learning import train_policy
+from firesim.learning import TRAINING, demonstration_examples, train_policy
 from firesim.named_policies import PLANNER, resolve_policy
 from firesim.simulation import make_simulation
 from firesim.world import generate_world
 from learner import LinearPolicy
 from learner.evaluation import TrialLog, TrialRunner, file_digest, read_rows, trial_seeds
+from learner.examples import CandidateExample
+from learner.mmp import MaxMarginPlanner
+from market import UNASSIGNED
 from plumbing.inputs import InputError, atomic_write_text, strict_json
 
 
@@ -45,6 +51,8 @@ class IterationSettings:
     iterations: int = 500  # of MMP for round 0
     refine_iterations: int = 100  # of MMP for round k, from round k-1's weights (DAgger updates the policy)
     refine_step: float = 2.0  # seconds of bias per unit of feature and step
+    teach: str = "choice"  # what a label teaches: the planner's choice, or "values" of all its candidates
+    regret_unit: float = 5.0  # with "values": m² a candidate loses that count one unit of MMP's loss (10 s)
     planner: PlannerSettings = field(default_factory=lambda: PlannerSettings(samples=32, swaps=2))
 
 
@@ -73,10 +81,34 @@ def label_episodes(indices: list[int], seeds: list[int], spec: LabelSpec) -> lis
                 labels.append({"tick": sim.tick, "health": sim.health.tolist(),
                                "burning": sim.burning.astype(int).tolist(), "agents": sim.positions.tolist(),
                                "allocation": allocation.tolist(),
-                               "deviates": int(not np.array_equal(allocation, planner.last_base))})
+                               "deviates": int(not np.array_equal(allocation, planner.last_base)),
+                               "candidates": [] if planner.last_candidates is None else
+                               planner.last_candidates.tolist(),
+                               "values": [] if planner.last_values is None else planner.last_values.tolist()})
             sim.step()
         rows.append({"trial": index, "seed": seed, "labels": labels})
     return rows
+
+
+def candidate_examples(rows: list[dict], pricer: ScenePricer, regret_unit: float) -> list[CandidateExample]:
+    """Each label as the planner weighed it: its candidates, with the value each lost against
+    the best (in units of `regret_unit` m²), on the scene priced as the market prices it."""
+    examples = []
+    for row in sorted(rows, key=lambda r: r["trial"]):
+        world = generate_world(18, EpisodeSeeds.from_seed(row["seed"]).world)
+        for label in row["labels"]:
+            if len(label["candidates"]) < 2:
+                continue
+            scene = Scene(world, np.array(label["health"]), np.array(label["burning"], dtype=bool),
+                          np.array(label["agents"]))
+            market = pricer.price(scene)
+            column = {int(b): j for j, b in enumerate(market.tasks)}
+            candidates = np.array([[column.get(int(b), UNASSIGNED) for b in c] for c in label["candidates"]])
+            values = np.array(label["values"])
+            examples.append(CandidateExample(market.base, market.features.values, candidates,
+                                             (values.max() - values) / regret_unit,
+                                             name=f"trial{row['trial']}-t{label['tick']}"))
+    return examples
 
 
 def demonstrations_of(rows: list[dict], round_index: int) -> list[Demonstration]:
@@ -143,15 +175,29 @@ class Iteration:
         return sorted(self.rows, key=lambda r: r["round"])
 
     def _train(self, k: int, folder: Path, policy: Path) -> None:
-        """Round 0 from the six scenes; round k from round k-1's weights on the scenes and every
-        label so far (started from scratch, MMP finds another of the many weights that fit
-        the scenes, and loses what round k-1 had: 0.660 -> 0.637 in our runs)."""
+        """Round 0 from the six scenes. Round k: the scenes and every round's labels so far,
+        refining round k-1's weights (from scratch, MMP finds other weights that fit the scenes
+        as well and play worse: 0.660 -> 0.637 in our runs). A label teaches the planner's
+        choice (`teach="choice"`) or, cost-sensitively as in AggreVaTe, every candidate it
+        weighed by what that one lost in its futures (`teach="values"`)."""
+        settings = self.settings
         if k == 0:
-            train_policy([bundled_path()], self.settings.iterations).policy.save(policy)
+            train_policy([bundled_path()], settings.iterations).policy.save(policy)
             return
         previous = LinearPolicy.load(self.out / f"round_{k - 1}" / "policy.yaml", "firesim", FEATURE_NAMES)
-        train_policy([bundled_path(), folder / "demos.yaml"], self.settings.refine_iterations,
-                     step_size=self.settings.refine_step, initial_weights=previous.weights).policy.save(policy)
+        if settings.teach == "choice":
+            examples = demonstration_examples([bundled_path(), folder / "demos.yaml"])
+        else:
+            pricer = ScenePricer()
+            examples = demonstration_examples([bundled_path()])
+            for j in range(1, k + 1):
+                rows = read_rows(self.out / f"round_{j}" / "labels" / "trials.jsonl")
+                examples += candidate_examples(rows, pricer, settings.regret_unit)
+        mmp = dict(TRAINING, iterations=settings.refine_iterations, step_size=settings.refine_step)
+        planner = MaxMarginPlanner(**mmp, initial_weights=previous.weights).fit(examples)
+        training = dict(mmp, examples=len(examples), teach=settings.teach, round=k,
+                        train_agreement=round(planner.train_agreement_, 4))
+        LinearPolicy("firesim", FEATURE_NAMES, planner.weights_, training).save(policy)
 
     def _demonstrations(self, k: int, folder: Path) -> int:
         """Label round k's states (k >= 1) and write every round's labels so far; the count

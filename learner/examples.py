@@ -82,3 +82,56 @@ class AllocationExample:
     @property
     def decisions(self) -> int:
         return len(self.demonstrated)
+
+
+@dataclass(frozen=True)
+class CandidateExample:
+    """A decision taught by a planner's estimates, not only its choice (cost-sensitive, as in
+    AggreVaTe): a few candidate allocations of one market snapshot, each with its estimated
+    regret (how much worse than the best candidate, >= 0, in the learner's loss units).
+
+    The margin is taken over the candidates only: the best must beat each other candidate by
+    its regret, so near-ties (which the planner cannot tell apart) ask for little and a
+    clearly worse candidate asks for much. Same interface as `AllocationExample`.
+    """
+
+    base: np.ndarray  # (n_agents, n_tasks) reward - cost
+    features: np.ndarray  # (n_tasks, d)
+    candidates: np.ndarray  # (n_candidates, n_agents) task index per agent (UNASSIGNED allowed)
+    regret: np.ndarray  # (n_candidates,) >= 0, 0 at the best
+    name: str = ""
+
+    @property
+    def demonstrated(self) -> np.ndarray:
+        return self.candidates[int(np.argmin(self.regret))]
+
+    @property
+    def decisions(self) -> int:
+        return 1
+
+    def _features_of(self, allocation: np.ndarray) -> np.ndarray:
+        return self.features[allocation[allocation != UNASSIGNED]].sum(axis=0)
+
+    def _base_of(self, allocation: np.ndarray) -> float:
+        agents = np.flatnonzero(allocation != UNASSIGNED)
+        return float(self.base[agents, allocation[agents]].sum())
+
+    def _scores(self, w: np.ndarray) -> np.ndarray:
+        return np.array([self._base_of(c) + self._features_of(c) @ w for c in self.candidates])
+
+    def demonstrated_features(self) -> np.ndarray:
+        return self._features_of(self.demonstrated)
+
+    def loss_augmented(self, w: np.ndarray, loss_scale: float = 1.0) -> tuple[np.ndarray, float, float]:
+        k = int(np.argmax(self._scores(w) + loss_scale * self.regret))
+        chosen = self.candidates[k]
+        return (self._features_of(chosen), loss_scale * float(self.regret[k]),
+                self._base_of(chosen) - self._base_of(self.demonstrated))
+
+    def predict(self, w: np.ndarray) -> np.ndarray:
+        return self.candidates[int(np.argmax(self._scores(w)))]
+
+    def agreement(self, allocation: np.ndarray) -> float:
+        """1 when the allocation serves the best candidate's buildings."""
+        best = set(self.demonstrated[self.demonstrated != UNASSIGNED].tolist())
+        return float(best == set(np.asarray(allocation)[np.asarray(allocation) != UNASSIGNED].tolist()))

@@ -67,9 +67,9 @@ def test_labels_become_demonstrations_in_their_episodes_worlds(learned):
     assert (first.scene.health[first.allocation] > 0).all()
 
 
-def small_iteration(out, resume=False):
+def small_iteration(out, resume=False, teach="choice"):
     settings = IterationSettings(label_episodes=2, labels_per_episode=2, label_every=30, evaluation_trials=4,
-                                 planner_trials=1, iterations=50, refine_iterations=20, planner=QUICK)
+                                 planner_trials=1, iterations=50, refine_iterations=20, planner=QUICK, teach=teach)
     return Iteration(out, 3, settings, workers=1, resume=resume)
 
 
@@ -120,3 +120,9 @@ def test_a_planner_policy_by_name_plays_in_compare(tmp_path, learned, capsys):
     assert json.loads(capsys.readouterr().out)["trials"] == 1
     assert main(["compare", "--policy", "planner:nowhere.yaml", "--trials", "1", "--out",
                  str(tmp_path / "cmp2"), "--quiet"]) == 2
+
+
+def test_labels_can_teach_the_values_of_every_candidate(tmp_path):
+    rows = small_iteration(tmp_path, teach="values").run(1)
+    policy = load_policy(tmp_path / "round_1" / "policy.yaml", "firesim")
+    assert policy.training["teach"] == "values" and rows[1]["round"] == 1

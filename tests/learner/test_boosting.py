@@ -92,3 +92,23 @@ def test_bad_boosted_files_name_the_file_and_field(tmp_path, field, value, messa
     with pytest.raises(InputError, match=message) as caught:
         load_policy(path, "toy", ("value", "one"))
     assert str(path) in str(caught.value)
+
+
+def test_candidate_examples_teach_by_regret():
+    """Cost-sensitive labels: the best candidate must beat each other by its regret."""
+    from learner.examples import CandidateExample
+    from learner.mmp import MaxMarginPlanner
+
+    rng = np.random.default_rng(4)
+    examples = []
+    for _ in range(20):
+        features = np.column_stack([rng.random(4), np.ones(4)])  # per task: a quality and a constant
+        candidates = np.array([[0], [1], [2], [3]])
+        regret = features[:, 0].max() - features[:, 0]  # the better the quality, the less it loses
+        examples.append(CandidateExample(np.zeros((1, 4)), features, candidates, regret * 10))
+    first = examples[0]
+    assert first.agreement(first.demonstrated) == 1.0 and first.decisions == 1
+    chosen, loss, _ = first.loss_augmented(np.zeros(2), 1.0)
+    assert loss == pytest.approx(first.regret.max())  # with no bias the most costly candidate is the violation
+    planner = MaxMarginPlanner(iterations=200, regularization=0.0, step_size=1.0, schedule="constant").fit(examples)
+    assert planner.weights_[0] > 0 and planner.train_agreement_ == 1.0
