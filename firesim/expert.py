@@ -18,7 +18,9 @@ every `replan_every` ticks; in between it keeps its allocation, as a crew commit
 from __future__ import annotations
 
 import itertools
+import os
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -215,20 +217,39 @@ class Expert:
         kernel = fire_grid.kernel[in_play][:, in_play]  # the environment's own, restricted
         kernel.sort_indices()
         draws = self._rng.random((settings.horizon, samples, in_play.size))
-        return _rollouts(now.fuel[in_play], now.intensity[in_play], kernel.indptr.astype(np.int64),
-                         kernel.indices.astype(np.int64), kernel.data, fire_grid.building_of_cell[in_play],
-                         candidates.astype(np.int64), eta, between, draws, n_candidates // samples,
-                         config.fire.suppression, firemodel.update_constants(config.fire, config.dt), config.dt,
-                         model.sizes, settings.burning_penalty)
+        sample_of = np.arange(n_candidates) // (n_candidates // samples)
+        arguments = (now.fuel[in_play], now.intensity[in_play], kernel.indptr.astype(np.int64),
+                     kernel.indices.astype(np.int64), kernel.data, fire_grid.building_of_cell[in_play])
+        constants = (config.fire.suppression, firemodel.update_constants(config.fire, config.dt), config.dt,
+                     model.sizes, settings.burning_penalty)
+        # Futures are independent columns: split them over the cores (the kernel releases the GIL),
+        # each column computed exactly as it would be with all the others.
+        parts = np.array_split(np.arange(n_candidates), min(_THREADS, max(1, n_candidates // 8)))
+        work = [(*arguments, np.ascontiguousarray(candidates[part], dtype=np.int64), eta[part], between, draws,
+                 sample_of[part], *constants) for part in parts]
+        if len(work) == 1:
+            return _rollouts(*work[0])
+        return np.concatenate(list(_pool().map(lambda job: _rollouts(*job), work)))
+
+
+_THREADS = max(1, min(4, os.cpu_count() or 1))
+_POOL: ThreadPoolExecutor | None = None
+
+
+def _pool() -> ThreadPoolExecutor:
+    global _POOL
+    if _POOL is None:
+        _POOL = ThreadPoolExecutor(max_workers=_THREADS, thread_name_prefix="rollouts")
+    return _POOL
 
 
 @njit(cache=True, nogil=True)
 def _rollouts(fuel0, intensity0, indptr, indices, weights, building_of_cell, candidates, eta0, between, draws,
-              rows_per_sample, suppression_per_crew, constants, dt, sizes, penalty):  # pragma: no cover
+              sample_of, suppression_per_crew, constants, dt, sizes, penalty):  # pragma: no cover
     """Each candidate's future: responders travel for their real travel time, work until their
     building is out, then go to the nearest building still burning; the fire advances with the
-    environment's update (all futures in lockstep, `advance_rows`) and draws[step, c //
-    rows_per_sample]. Returns the value kept at the horizon by each candidate (a building still
+    environment's update (all futures in lockstep, `advance_rows`) and draws[step, sample_of[c]].
+    Returns the value kept at the horizon by each candidate (a building still
     burning counts `penalty` of its value as lost)."""
     n_candidates, n_agents = candidates.shape
     horizon, n = draws.shape[0], fuel0.size
@@ -272,7 +293,7 @@ def _rollouts(fuel0, intensity0, indptr, indices, weights, building_of_cell, can
             crew = crews[building_of_cell[i]]
             for c in range(n_candidates):
                 suppression[i, c] = crew[c] * suppression_per_crew
-                step_draws[i, c] = draws[step, c // rows_per_sample, i]
+                step_draws[i, c] = draws[step, sample_of[c], i]
         firemodel.advance_rows(fuel, intensity, indptr, indices, weights, step_draws, suppression, constants,
                                new_fuel, new_intensity, heat)
         fuel, new_fuel = new_fuel, fuel
