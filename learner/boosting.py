@@ -7,8 +7,10 @@ allocation (the two cancel where they agree), a small tree is fitted to those po
 squares and added, scaled by the step size. The trees are stored as plain data (no pickles: a
 policy file is user input and loads through the same validation as a linear one).
 
-Examples need `features` (n_tasks, d), `demonstrated` (task per agent), `agreement(allocation)`
-and `allocate_with_bias(bias, loss_scale) -> allocation` (see `learner.examples`).
+Examples are one-shot (`features` (n_tasks, d), `demonstrated` task per agent,
+`allocate_with_bias(bias, loss_scale)`, see `learner.examples`) or sequential (`features`
+(steps, n_tasks, d) along the demonstrated path, `demonstrated` task per step, see
+`learner.sequential`): the bias is a function of one task's features either way.
 """
 
 from __future__ import annotations
@@ -121,7 +123,10 @@ def _best_split(x: np.ndarray, y: np.ndarray, min_leaf: int, allowed: np.ndarray
         gains = np.where(valid, base - sse, -np.inf)
         i = int(np.argmax(gains))
         if gains[i] > best_gain:
-            best, best_gain = (int(j), float((xs[i] + xs[i + 1]) / 2)), gains[i]
+            cut = (xs[i] + xs[i + 1]) / 2
+            if not xs[i] <= cut < xs[i + 1]:  # neighbours so close that the midpoint rounds onto the upper one
+                cut = xs[i]
+            best, best_gain = (int(j), float(cut)), gains[i]
     return best
 
 
@@ -213,19 +218,18 @@ class FunctionalMaxMargin:
             raise ValueError("LEARCH needs at least one example")
         trees: list[RegressionTree] = []
         rng = np.random.default_rng(self.seed)
-        d = examples[0].features.shape[1]
-        biases = [np.zeros(len(e.features)) if initial is None else np.asarray(initial(e.features), dtype=float)
-                  for e in examples]
+        rows = [_rows(e) for e in examples]
+        d = rows[0].shape[1]
+        biases = [np.zeros(len(r)) if initial is None else np.asarray(initial(r), dtype=float) for r in rows]
         agreement = []
         for t in range(1, self.iterations + 1):
             points, targets = [], []
-            for example, bias in zip(examples, biases, strict=True):
-                chosen = example.allocate_with_bias(bias, self.loss_scale)
+            for example, features, bias in zip(examples, rows, biases, strict=True):
                 gradient = np.zeros(len(bias))
-                np.add.at(gradient, example.demonstrated[example.demonstrated != UNASSIGNED], 1.0)
-                np.add.at(gradient, chosen[chosen != UNASSIGNED], -1.0)
+                np.add.at(gradient, _demonstrated_rows(example), 1.0)
+                np.add.at(gradient, _chosen_rows(example, bias, self.loss_scale), -1.0)
                 moved = gradient != 0
-                points.append(example.features[moved])
+                points.append(features[moved])
                 targets.append(gradient[moved])
             x, y = np.concatenate(points), np.concatenate(targets)
             if len(y):  # else every demonstration wins by its margin: nothing to correct
@@ -236,7 +240,7 @@ class FunctionalMaxMargin:
                 tree = fit_tree(x, y, self.depth, self.min_leaf, subset)
                 tree = RegressionTree(tree.feature, tree.threshold, tree.left, tree.right, self.step_size * tree.value)
                 trees.append(tree)
-                biases = [bias + tree.predict(e.features) for e, bias in zip(examples, biases, strict=True)]
+                biases = [bias + tree.predict(r) for r, bias in zip(rows, biases, strict=True)]
             agreement.append(self._agreement(examples, biases))
             if on_iteration is not None:
                 on_iteration(t)
@@ -247,9 +251,39 @@ class FunctionalMaxMargin:
 
     @staticmethod
     def _agreement(examples: Sequence[Any], biases: list[np.ndarray]) -> float:
+        """Fraction of the demonstrated decisions the market makes under these biases."""
         total = sum(e.decisions for e in examples)
-        return sum(e.agreement(e.allocate_with_bias(b, 0.0)) * e.decisions
-                   for e, b in zip(examples, biases, strict=True)) / total
+        agreed = 0
+        for example, bias in zip(examples, biases, strict=True):
+            demonstrated, chosen = _demonstrated_rows(example), _chosen_rows(example, bias, 0.0)
+            agreed += sum(min(np.count_nonzero(demonstrated == r), np.count_nonzero(chosen == r))
+                          for r in np.unique(demonstrated))
+        return agreed / total
+
+
+# How LEARCH sees an example: the rows a bias is given to (a task of a one-shot allocation, or a
+# task at one step of a sequential auction), the demonstrated rows, and those the market chooses.
+
+def _rows(example: Any) -> np.ndarray:
+    features = example.features
+    return features.reshape(-1, features.shape[-1])
+
+
+def _demonstrated_rows(example: Any) -> np.ndarray:
+    demonstrated = np.asarray(example.demonstrated)
+    if example.features.ndim == 3:  # sequential: step t's task k is row t * n_tasks + k
+        return np.arange(len(demonstrated)) * example.features.shape[1] + demonstrated
+    return demonstrated[demonstrated != UNASSIGNED]
+
+
+def _chosen_rows(example: Any, bias: np.ndarray, loss_scale: float) -> np.ndarray:
+    if example.features.ndim == 3:
+        steps, n_tasks = example.features.shape[:2]
+        scores = bias.reshape(steps, n_tasks) + loss_scale
+        scores[np.arange(steps), example.demonstrated] -= loss_scale
+        return np.arange(steps) * n_tasks + np.argmax(scores, axis=1)
+    chosen = example.allocate_with_bias(bias, loss_scale)
+    return chosen[chosen != UNASSIGNED]
 
 
 def _whole(value: Any) -> int:

@@ -69,7 +69,9 @@ def build_parser() -> argparse.ArgumentParser:
     train = commands.add_parser("train", help="learn a counter-strategy (sequential MMP)",
                                 description="Learn the market's bias from game demonstrations.")
     train.add_argument("--demos", required=True, metavar="DEMOS.yaml")
-    train.add_argument("--iterations", type=iterations_option, default=500)
+    train.add_argument("--iterations", type=iterations_option, default=500, help="MMP steps (linear; default 500)")
+    train.add_argument("--model", choices=("linear", "boosted"), default="linear",
+                       help="linear: a weight per feature (default); boosted: LEARCH's regression trees")
     train.add_argument("--out", type=yaml_out, required=True, metavar="POLICY.yaml")
     train.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     train.set_defaults(handler=command_train)
@@ -99,7 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def resolve_player(spec: str, opponent, exclude: str | None):
-    from learner.policy import LinearPolicy
+    from learner.boosting import load_policy
     from strategy_game.evaluation import ExpertPlayer
     from strategy_game.features import FEATURE_NAMES
     from strategy_game.learning import LearnedPlayer
@@ -111,7 +113,7 @@ def resolve_player(spec: str, opponent, exclude: str | None):
         return tune(exclude=exclude)[0]
     if spec == "default":
         return DEFAULT
-    return LearnedPlayer(LinearPolicy.load(spec, domain="strategy_game", known_features=FEATURE_NAMES),
+    return LearnedPlayer(load_policy(spec, domain="strategy_game", known_features=FEATURE_NAMES),
                          name=Path(spec).stem)
 
 
@@ -132,8 +134,7 @@ def command_run(args: argparse.Namespace) -> int:
         from strategy_game.features import market_placements
         from strategy_game.recording import record_game
 
-        steps = market_placements(player.weights, advantages, params.n_agents) if hasattr(player, "weights") \
-            else None
+        steps = market_placements(player.bias, advantages, params.n_agents) if hasattr(player, "bias") else None
         record_game(args.record, advantages, ours, theirs, outcome, (name, args.opponent), steps)
     result = {"opponent": args.opponent, "policy": name, "seed": args.seed,
               "advantages": [round(float(a), 4) for a in advantages],
@@ -171,24 +172,28 @@ def command_demos_expert(args: argparse.Namespace) -> int:
 
 
 def command_train(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
     from strategy_game.demos import load_game_demos
     from strategy_game.learning import train
 
     refuse_overwriting_inputs({"--out": args.out}, {"--demos": [Path(args.demos)]})
     opponent, demos = load_game_demos(args.demos)
     start = time.perf_counter()
-    policy, planner = train(demos, args.iterations)
-    policy = type(policy)(policy.domain, policy.feature_names, policy.weights,
-                          dict(policy.training, opponent=opponent, demonstrations=str(args.demos)))
+    policy, learner = train(demos, args.iterations, model=args.model)
+    policy = replace(policy, training=dict(policy.training, opponent=opponent, demonstrations=str(args.demos)))
     policy.save(args.out)
-    result = {"iterations": args.iterations, "final_objective": planner.final_objective_,
-              "train_agreement": planner.train_agreement_, "weights": policy.weights_by_name(),
+    result = {"model": args.model, "iterations": args.iterations, "train_agreement": learner.train_agreement_,
               "examples": len(demos), "seconds": time.perf_counter() - start, "out": str(args.out)}
+    if args.model == "linear":
+        result.update(final_objective=learner.final_objective_, weights=policy.weights_by_name())
+    else:
+        result.update(trees=len(policy.trees), splits_per_feature=policy.importance())
     if args.json:
         print(strict_json(result))
     else:
         print(f"trained on {len(demos)} games in {result['seconds']:.2f} s: reproduces "
-              f"{planner.train_agreement_:.0%} of the demonstrated placements; policy written to {args.out}")
+              f"{learner.train_agreement_:.0%} of the demonstrated placements; policy written to {args.out}")
     return 0
 
 

@@ -58,4 +58,4 @@ def record_telling_game(policy_path: Path, recording: Path, seed: int, params: G
     advantages = max(draw_advantages(rng, 20, params), key=expected)  # a telling game: where defense pays
     ours, theirs = player.allocate(advantages, params.n_agents), opponent.allocate(advantages, params.n_agents, rng)
     record_game(recording, advantages, ours, theirs, play_one(ours, theirs, advantages, rng, params),
-                ("learned", "blitz"), market_placements(player.weights, advantages, params.n_agents))
+                ("learned", "blitz"), market_placements(player.bias, advantages, params.n_agents))

@@ -63,10 +63,11 @@ def placement_order(offense: np.ndarray, defense: np.ndarray, advantages: np.nda
     return order
 
 
-def market_allocation(weights: np.ndarray, advantages: np.ndarray, n_agents: int) -> tuple[np.ndarray, np.ndarray]:
-    """The market steered by bias = features @ weights: agents auctioned one at a time."""
+def market_allocation(bias, advantages: np.ndarray, n_agents: int) -> tuple[np.ndarray, np.ndarray]:
+    """The market steered by a bias (weights: features @ weights; or a function of the (2P, d)
+    features): agents auctioned one at a time."""
     counts = np.zeros(2 * len(advantages), dtype=np.int64)
-    for step in market_placements(weights, advantages, n_agents):
+    for step in market_placements(bias, advantages, n_agents):
         counts[step.task] += 1
     p = len(advantages)
     return counts[:p], counts[p:]
@@ -80,12 +81,14 @@ class Placement:
     runner_up_score: float
 
 
-def market_placements(weights: np.ndarray, advantages: np.ndarray, n_agents: int) -> list[Placement]:
-    """Each auction of the sequential market: the task it awarded, its score, and the runner-up's."""
+def market_placements(bias, advantages: np.ndarray, n_agents: int) -> list[Placement]:
+    """Each auction of the sequential market: the task it awarded, its score, and the runner-up's.
+    `bias` is weights on FEATURE_NAMES or a function of the tasks' (2P, d) features."""
+    score = bias if callable(bias) else (lambda features: features @ bias)
     counts = np.zeros(2 * len(advantages), dtype=np.int64)
     steps = []
     for _ in range(n_agents):
-        scores = task_features(advantages, counts, n_agents) @ weights
+        scores = score(task_features(advantages, counts, n_agents))
         order = np.argsort(-scores, kind="stable")  # the first of equal scores wins, as argmax
         steps.append(Placement(int(order[0]), float(scores[order[0]]), int(order[1]), float(scores[order[1]])))
         counts[order[0]] += 1

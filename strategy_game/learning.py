@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from learner.boosting import BoostedPolicy, FunctionalMaxMargin, RegressionTree
 from learner.mmp import MaxMarginPlanner
 from learner.policy import LinearPolicy
 from learner.sequential import SequentialExample
@@ -17,16 +18,26 @@ from strategy_game.demos import GameDemonstration, feature_path
 from strategy_game.features import FEATURE_NAMES, market_allocation
 
 TRAINING = {"regularization": 0.01, "step_size": 0.1, "schedule": "constant", "loss_scale": 1.0}
+# LEARCH on the same standardised features: depth-2 trees, a quarter point of bias each.
+BOOSTING = {"iterations": 400, "step_size": 0.25, "depth": 2, "min_leaf": 2, "loss_scale": 1.0}
 
 
-def train(demos: list[GameDemonstration], iterations: int = 500, on_iteration=None,
-          **settings) -> tuple[LinearPolicy, MaxMarginPlanner]:
-    chosen = dict(TRAINING, **settings)
+def train(demos: list[GameDemonstration], iterations: int = 500, on_iteration=None, model: str = "linear",
+          **settings) -> tuple[LinearPolicy | BoostedPolicy, MaxMarginPlanner | FunctionalMaxMargin]:
+    """MMP (linear) or LEARCH (boosted) on the demonstrated placement paths."""
     paths = [feature_path(d) for d in demos]
     flat = np.concatenate([p.reshape(-1, len(FEATURE_NAMES)) for p in paths])
     mean, sd = flat.mean(axis=0), flat.std(axis=0)
     sd[sd < 1e-9] = 1.0
     examples = [SequentialExample((p - mean) / sd, np.array(d.order)) for p, d in zip(paths, demos, strict=True)]
+    if model == "boosted":
+        chosen = dict(BOOSTING, **settings)
+        booster = FunctionalMaxMargin(**chosen).fit(examples, on_iteration=on_iteration)
+        training = dict(chosen, model="boosted", examples=len(demos),
+                        train_agreement=round(booster.train_agreement_, 4))
+        return BoostedPolicy("strategy_game", FEATURE_NAMES, [_raw(t, mean, sd) for t in booster.trees_],
+                             training=training), booster
+    chosen = dict(TRAINING, **settings)
     planner = MaxMarginPlanner(iterations=iterations, **chosen).fit(examples, on_iteration=on_iteration)
     policy = LinearPolicy("strategy_game", FEATURE_NAMES, planner.weights_ / sd,
                           dict(chosen, iterations=iterations, examples=len(demos),
@@ -34,14 +45,27 @@ def train(demos: list[GameDemonstration], iterations: int = 500, on_iteration=No
     return policy, planner
 
 
+def _raw(tree: RegressionTree, mean: np.ndarray, sd: np.ndarray) -> RegressionTree:
+    """A tree on standardised features as the same tree on raw ones: (x - mean) / sd <= t
+    exactly when x <= t * sd + mean (sd > 0)."""
+    inner = tree.feature >= 0
+    threshold = tree.threshold.copy()
+    threshold[inner] = tree.threshold[inner] * sd[tree.feature[inner]] + mean[tree.feature[inner]]
+    return RegressionTree(tree.feature, threshold, tree.left, tree.right, tree.value)
+
+
 class LearnedPlayer:
     """Allocates by the market steered by a learned policy (agents auctioned one at a time)."""
 
-    def __init__(self, policy: LinearPolicy, name: str = "learned") -> None:
+    def __init__(self, policy: LinearPolicy | BoostedPolicy, name: str = "learned") -> None:
         self.policy, self.name = policy, name
         order = [FEATURE_NAMES.index(n) for n in policy.feature_names]
-        self.weights = np.zeros(len(FEATURE_NAMES))
-        self.weights[order] = policy.weights
+        if isinstance(policy, BoostedPolicy):
+            self.bias = lambda features: policy.bias(features[:, order])
+        else:
+            self.weights = np.zeros(len(FEATURE_NAMES))
+            self.weights[order] = policy.weights
+            self.bias = self.weights
 
     def allocate(self, advantages: np.ndarray, n_agents: int, rng=None) -> tuple[np.ndarray, np.ndarray]:
-        return market_allocation(self.weights, advantages, n_agents)
+        return market_allocation(self.bias, advantages, n_agents)

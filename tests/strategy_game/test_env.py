@@ -56,3 +56,39 @@ def test_any_counts_are_repaired_to_a_legal_allocation(counts):
         assert np.array_equal(played, counts)
     elif counts.sum():
         assert (played[counts == 0] == 0).all()  # scaled, never moved to an entry left empty
+
+
+# ------------------------------------------------------------------ the boosted counter-strategy (LEARCH)
+
+
+def test_a_boosted_counter_strategy_trains_plays_and_beats_best_tuned(tmp_path, capsys):
+    demos, policy = tmp_path / "demos.yaml", tmp_path / "boosted.yaml"
+    assert main(["demos", "expert", "--opponent", "blitz", "--count", "16", "--seed", "2", "--out", str(demos)]) == 0
+    assert main(["train", "--demos", str(demos), "--model", "boosted", "--out", str(policy), "--json"]) == 0
+    capsys.readouterr()
+    assert main(["compare", "--opponent", "blitz", "--policy", str(policy), "--trials", "100", "--seed", "11",
+                 "--out", str(tmp_path / "cmp"), "--json"]) == 0
+    rows = {r["strategy"]: r["mean"] for r in json.loads(capsys.readouterr().out)["rows"]}
+    assert rows["learned"] > rows["best_tuned"] + 0.8
+
+
+def test_trees_on_raw_features_choose_as_on_standardised_ones():
+    from learner.boosting import BoostedPolicy
+    from strategy_game.demos import feature_path
+    from strategy_game.experiments import expert_demonstrations
+    from strategy_game.features import FEATURE_NAMES, market_allocation
+    from strategy_game.learning import LearnedPlayer, train
+    from strategy_game.rules import draw_advantages
+
+    demos = expert_demonstrations("sneaky", 8, np.random.default_rng(5))
+    policy, booster = train(demos, model="boosted")
+    paths = [feature_path(d) for d in demos]
+    flat = np.concatenate([p.reshape(-1, len(FEATURE_NAMES)) for p in paths])
+    mean, sd = flat.mean(axis=0), flat.std(axis=0)
+    sd[sd < 1e-9] = 1.0
+    standardised = BoostedPolicy("strategy_game", FEATURE_NAMES, booster.trees_)
+    player = LearnedPlayer(policy)
+    for advantages in draw_advantages(np.random.default_rng(6), 50):
+        ours = player.allocate(advantages, 8)
+        theirs = market_allocation(lambda f: standardised.bias((f - mean) / sd), advantages, 8)
+        assert all(np.array_equal(a, b) for a, b in zip(ours, theirs, strict=True))
