@@ -243,6 +243,15 @@ def _pool() -> ThreadPoolExecutor:
     return _POOL
 
 
+def _forget_pool() -> None:
+    """A forked worker process has the pool but not its threads: it makes its own."""
+    global _POOL
+    _POOL = None
+
+
+os.register_at_fork(after_in_child=_forget_pool)
+
+
 @njit(cache=True, nogil=True)
 def _rollouts(fuel0, intensity0, indptr, indices, weights, building_of_cell, candidates, eta0, between, draws,
               sample_of, suppression_per_crew, constants, dt, sizes, penalty):  # pragma: no cover

@@ -72,3 +72,23 @@ def test_the_expert_is_deterministic():
     (a, pa), (b, pb) = episode(), episode()
     assert a == b
     np.testing.assert_array_equal(pa, pb)
+
+
+def _expert_value(seed: int) -> float:
+    from firesim.expert import Expert
+    from firesim.simulation import SimConfig, make_simulation
+
+    sim = make_simulation(seed, SimConfig(), policy=Expert())
+    for _ in range(60):
+        sim.step()
+    return sim.value_remaining
+
+
+def test_the_expert_plans_in_forked_workers_after_planning_here():
+    """Its rollouts run on a thread pool; a forked worker inherits the pool but not its threads."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    here = _expert_value(3)
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("fork")) as pool:
+        assert list(pool.map(_expert_value, [3, 3], timeout=120)) == [here, here]
