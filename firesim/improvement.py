@@ -29,8 +29,8 @@ from market import UNASSIGNED, sequential_auction
 class PlannerSettings:
     horizon: int = 150  # ticks of each future
     commit: int = 10  # ticks a candidate is held before the base policy takes over; also the replanning period
-    samples: int = 4  # futures per candidate
-    swaps: int = 4  # attractive tasks outside the base allocation tried in place of each served one
+    samples: int = 32  # futures per candidate
+    swaps: int = 2  # attractive tasks outside the base allocation tried in place of each served one
     burning_penalty: float = 1.0  # share of a building still burning at the horizon counted as lost
     min_gain: float = 5.0  # m² of footprint the best candidate must save over the base allocation
     seed: int = 2024  # of the futures' own streams

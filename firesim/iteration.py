@@ -53,7 +53,7 @@ class IterationSettings:
     refine_step: float = 2.0  # seconds of bias per unit of feature and step
     teach: str = "choice"  # what a label teaches: the planner's choice, or "values" of all its candidates
     regret_unit: float = 5.0  # with "values": m² a candidate loses that count one unit of MMP's loss (10 s)
-    planner: PlannerSettings = field(default_factory=lambda: PlannerSettings(samples=32, swaps=2))
+    planner: PlannerSettings = field(default_factory=PlannerSettings)  # also what `planner:FILE` plays
 
 
 @dataclass(frozen=True)
