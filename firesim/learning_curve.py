@@ -20,13 +20,17 @@ from firesim.expert_demos import expert_demonstrations
 from firesim.learning import train_policy
 from firesim.simulation import SimConfig
 from learner.evaluation import read_rows
-from plumbing.inputs import atomic_write_text, strict_json
+from plumbing.inputs import InputError, atomic_write_text, strict_json
 
 POINTS = ((1, "scenes"), (2, "scenes"), (3, "scenes"), (6, "scenes"), (12, "expert"), (24, "expert"), (48, "expert"))
 
 
 def learning_curve(out: Path, trials: int = 100, seed: int = 7, expert_seed: int = 1, workers: int | None = None,
                    resume: bool = False, say: Callable[[str], None] = lambda text: None) -> dict:
+    started = [out / f"{source}_{count}" for count, source in POINTS if (out / f"{source}_{count}").exists()]
+    if started and not resume:
+        raise InputError(f"{out} already holds a learning curve ({started[0].name}/); use --resume to continue it "
+                         "or choose another folder")
     out.mkdir(parents=True, exist_ok=True)
     scenes = load_demos(bundled_path()).demonstrations
     expert_file = out / "expert_demos.yaml"
@@ -44,7 +48,7 @@ def learning_curve(out: Path, trials: int = 100, seed: int = 7, expert_seed: int
             train_policy([demos]).policy.save(policy)
         say(f"{count} demonstrations ({source}): {trials} paired trials against the default")
         summary = compare(FireTrialSpec(str(policy.resolve()), "default"), trials, seed, folder / "compare",
-                          workers=workers, resume=resume or (folder / "compare" / "trials.jsonl").exists())
+                          workers=workers, resume=resume)
         values = np.array([r["policy"] for r in read_rows(folder / "compare" / "trials.jsonl")])
         points.append({"demonstrations": count, "source": source, "wins": summary["wins"],
                        "losses": summary["losses"], "mean_policy": summary["mean_policy"],

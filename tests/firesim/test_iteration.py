@@ -99,6 +99,10 @@ def test_the_learning_curve_draws_its_points(tmp_path, monkeypatch, capsys):
         assert {"demonstrations", "source", "wins", "mean_policy", "ci95"} <= set(point)
         assert point["ci95"][0] <= point["mean_policy"] <= point["ci95"][1]
     assert (tmp_path / "learning_curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert main(["learning-curve", "--out", str(tmp_path), "--trials", "3", "--quiet"]) == 2  # not over it
+    assert main(["learning-curve", "--out", str(tmp_path), "--trials", "3", "--workers", "1", "--resume", "--json",
+                 "--quiet"]) == 0
+    assert json.loads(capsys.readouterr().out)["points"] == result["points"]
 
 
 def test_train_boosted_writes_trees_that_run_and_describe_themselves(tmp_path, capsys):
