@@ -437,15 +437,20 @@ def command_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def command_iterate(args: argparse.Namespace) -> int:
-    from firesim.iteration import Iteration, IterationSettings
-
+def _messages(args: argparse.Namespace):
+    """Progress messages on stderr, unless --quiet."""
     def say(text: str) -> None:
         if not args.quiet:
             print(text, file=sys.stderr, flush=True)
+    return say
+
+
+def command_iterate(args: argparse.Namespace) -> int:
+    from firesim.iteration import Iteration, IterationSettings
 
     settings = IterationSettings(teach=args.teach)
-    rows = Iteration(args.out, args.seed, settings, workers=args.workers, resume=args.resume, say=say).run(args.rounds)
+    rows = Iteration(args.out, args.seed, settings, workers=args.workers, resume=args.resume,
+                     say=_messages(args)).run(args.rounds)
     if args.json:
         print(strict_json({"rounds": rows, "out": str(args.out)}))
         return 0
@@ -461,11 +466,8 @@ def command_iterate(args: argparse.Namespace) -> int:
 def command_learning_curve(args: argparse.Namespace) -> int:
     from firesim.learning_curve import learning_curve
 
-    def say(text: str) -> None:
-        if not args.quiet:
-            print(text, file=sys.stderr, flush=True)
-
-    result = learning_curve(args.out, args.trials, args.seed, workers=args.workers, resume=args.resume, say=say)
+    result = learning_curve(args.out, args.trials, args.seed, workers=args.workers, resume=args.resume,
+                            say=_messages(args))
     if args.json:
         print(strict_json(result))
         return 0

@@ -9,6 +9,7 @@ import numpy as np
 
 from firesim.batch import run_batch
 from firesim.environment import EpisodeSeeds, Layout, SimConfig, WorldModel
+from firesim.improvement import PlannerSettings, RolloutPlanner
 from firesim.named_policies import PLANNER, policy_file, resolve_policy
 from firesim.simulation import controller_for, make_simulation
 from firesim.world import World, generate_world
@@ -29,6 +30,7 @@ class FireTrialSpec:
     n_agents: int = 3
     n_buildings: int = 18
     world: str = "random"  # or a world file
+    planner: PlannerSettings | None = None  # how a planner:FILE policy plans (None: its defaults)
 
 
 def trial_world(spec: FireTrialSpec, seed: int) -> World:
@@ -62,15 +64,18 @@ def fire_trials(indices: list[int], seeds: list[int], spec: FireTrialSpec) -> li
         layout = Layout(models, np.repeat(np.arange(len(models)), 2))
     else:  # one world file: every episode plays the same model
         layout = Layout([WorldModel(trial_world(spec, seeds[0]), config)], np.zeros(2 * len(seeds), dtype=np.int64))
-    policies = [_controllers(spec.policy, len(seeds)), _controllers(spec.baseline, len(seeds))]
+    policies = [_controllers(name, len(seeds), spec.planner) for name in (spec.policy, spec.baseline)]
     controllers = [policies[role][k] for k in range(len(seeds)) for role in (0, 1)]
     values = run_batch(layout, [s for s in seeds for _ in (0, 1)], controllers, spec.ticks)
     return [{"trial": index, "seed": seed, "policy": values[2 * k], "baseline": values[2 * k + 1]}
             for k, (index, seed) in enumerate(zip(indices, seeds, strict=True))]
 
 
-def _controllers(name: str, count: int) -> list:
+def _controllers(name: str, count: int, planner: PlannerSettings | None = None) -> list:
     """One controller for all of a policy's episodes; the expert plans each episode on its own."""
+    if name.startswith(PLANNER) and planner is not None:
+        base = resolve_policy(name.removeprefix(PLANNER))
+        return [RolloutPlanner(base, planner, name=name) for _ in range(count)]
     if name == "expert" or name.startswith(PLANNER):  # a planner keeps its episode's plan
         return [controller_for(resolve_policy(name)) for _ in range(count)]
     return [controller_for(resolve_policy(name))] * count
@@ -83,7 +88,9 @@ def compare(spec: FireTrialSpec, trials: int, seed: int, out: Path, executor: st
 
     Everything is checked (settings, the folder, the scheduler) before anything is written.
     """
-    settings = dict(asdict(spec), trials=trials, seed=seed, digests=policy_digests(spec))
+    # settings left at None are not written, so folders of older versions still resume
+    settings = dict({k: v for k, v in asdict(spec).items() if v is not None}, trials=trials, seed=seed,
+                    digests=policy_digests(spec))
     seeds = trial_seeds(seed, trials)
     runner = TrialRunner(executor, workers, scheduler, trials)
     try:

@@ -239,7 +239,8 @@ class Iteration:
         if k >= 1:
             base = (self.out / f"round_{k - 1}" / "policy.yaml").resolve()
             self.say(f"round {k}: its planner on the first {settings.planner_trials} of those trials")
-            planned = compare(FireTrialSpec(PLANNER + str(base), "default"), settings.planner_trials,
+            planned = compare(FireTrialSpec(PLANNER + str(base), "default", planner=settings.planner),
+                              settings.planner_trials,
                               self.evaluation_seed, folder / "planner", workers=self.workers, resume=True)
             same = [r["policy"] for r in read_rows(folder / "evaluation" / "trials.jsonl")
                     if r["trial"] < settings.planner_trials]
