@@ -142,8 +142,13 @@ class _Futures:
         positions = np.repeat(state.positions[episode][None], self.size, axis=0)
         for body, where in zip(self.bodies, positions, strict=True):
             body.place(where)
-        tile = lambda a: np.tile(a, self.size)  # noqa: E731
-        rows = lambda a: np.repeat(a[episode][None], self.size, axis=0)  # noqa: E731
+
+        def tile(per_episode: np.ndarray) -> np.ndarray:  # the episode's slice, once per future
+            return np.tile(per_episode, self.size)
+
+        def rows(per_batch: np.ndarray) -> np.ndarray:  # the episode's row, once per future
+            return np.repeat(per_batch[episode][None], self.size, axis=0)
+
         none = np.empty(0, dtype=np.int64)
         return BatchState(
             tick=state.tick, fuel=tile(state.fuel[cells]), intensity=tile(state.intensity[cells]),

@@ -17,6 +17,7 @@ per finished round.
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
@@ -141,8 +142,6 @@ class Iteration:
         stored = out / "settings.json"
         wanted = {"seed": seed, "settings": asdict(settings)}
         if resume and stored.exists():
-            import json
-
             if json.loads(stored.read_text()) != wanted:
                 raise InputError(f"{out} was started with other settings: resume it with those, or choose another "
                                  "folder")
@@ -251,8 +250,6 @@ class Iteration:
 
 def _read_rounds(path: Path) -> list[dict]:
     """The finished rounds (a last line torn by an interruption is dropped; another bad line is an error)."""
-    import json
-
     if not path.exists():
         return []
     lines = path.read_text(encoding="utf-8").split("\n")
