@@ -144,7 +144,7 @@ class Arrays(NamedTuple):
     c_start: np.ndarray  # (W+1,)
     g_start: np.ndarray  # (W+1,)
     k_start: np.ndarray  # (W,) offset of the world's heat-kernel row pointers in k_indptr
-    geo_start: np.ndarray  # (W,) offset of the world's (B, B) gap and blur matrices in gap, blur
+    geo_start: np.ndarray  # (W,) offset of the world's row pointers in near_ptr and around_ptr
     cols: np.ndarray  # (W,) grid columns
     cell: np.ndarray  # (W,) metres per cell
     eager: np.ndarray  # (W,) bool: every navigation field computed
@@ -164,8 +164,14 @@ class Arrays(NamedTuple):
     nearest_passable: np.ndarray  # (G,)
     centres: np.ndarray  # (G, 2)
     step_length: np.ndarray  # (W, 8)
-    gap: np.ndarray  # flat (B, B) per world
+    near_ptr: np.ndarray  # finite gaps between buildings (features.Neighbours), pointers relative to the world's own
+    near: np.ndarray
+    gap: np.ndarray
+    near_start: np.ndarray  # (W,) offset of the world's entries in near and gap
+    around_ptr: np.ndarray  # nonzero blur weights, the same way
+    around: np.ndarray
     blur: np.ndarray
+    around_start: np.ndarray
     fields: np.ndarray  # float32, navigation fields end to end
 
 
@@ -198,7 +204,7 @@ class Layout:
         self.arrays = Arrays(
             b_start=b_start, c_start=_starts(cells), g_start=_starts(grids),
             k_start=_starts([n + 1 for n in cells])[:-1],
-            geo_start=_starts([n * n for n in sizes])[:-1],
+            geo_start=_starts([n + 1 for n in sizes])[:-1],
             cols=np.array([m.grid.shape[1] for m in self.models], dtype=np.int64),
             cell=np.array([m.grid.cell for m in self.models], dtype=np.float64),
             eager=np.array([nav.eager for nav in navs], dtype=np.bool_),
@@ -218,8 +224,14 @@ class Layout:
             nearest_passable=_joined([nav.nearest_passable for nav in navs]).astype(np.int64, copy=False),
             centres=_joined([nav.centres for nav in navs]),
             step_length=np.stack([nav.step_length for nav in navs]),
-            gap=_joined([m.geometry.gap.ravel() for m in self.models]),
-            blur=_joined([m.geometry.blur.ravel() for m in self.models]),
+            near_ptr=_joined([m.geometry.near.indptr for m in self.models]),
+            near=_joined([m.geometry.near.indices for m in self.models]),
+            gap=_joined([m.geometry.near.values for m in self.models]),
+            near_start=_starts([m.geometry.near.indices.size for m in self.models])[:-1],
+            around_ptr=_joined([m.geometry.around.indptr for m in self.models]),
+            around=_joined([m.geometry.around.indices for m in self.models]),
+            blur=_joined([m.geometry.around.values for m in self.models]),
+            around_start=_starts([m.geometry.around.indices.size for m in self.models])[:-1],
             fields=_joined(self._field_parts) if self._field_parts else np.empty(0, np.float32),
         )
         self._fields_used = self.arrays.fields.size

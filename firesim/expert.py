@@ -18,9 +18,7 @@ every `replan_every` ticks; in between it keeps its allocation, as a crew commit
 from __future__ import annotations
 
 import itertools
-import os
 from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,6 +26,7 @@ from numba import njit
 from scipy.sparse.csgraph import connected_components
 
 from firesim import fire as firemodel
+from firesim import threads
 from firesim.environment import BatchState, Layout, WorldModel
 from firesim.market_control import MarketController
 from firesim.tasks import TaskMarket
@@ -224,32 +223,12 @@ class Expert:
                      model.sizes, settings.burning_penalty)
         # Futures are independent columns: split them over the cores (the kernel releases the GIL),
         # each column computed exactly as it would be with all the others.
-        parts = np.array_split(np.arange(n_candidates), min(_THREADS, max(1, n_candidates // 8)))
+        parts = np.array_split(np.arange(n_candidates), min(threads.THREADS, max(1, n_candidates // 8)))
         work = [(*arguments, np.ascontiguousarray(candidates[part], dtype=np.int64), eta[part], between, draws,
                  sample_of[part], *constants) for part in parts]
-        if len(work) == 1:
-            return _rollouts(*work[0])
-        return np.concatenate(list(_pool().map(lambda job: _rollouts(*job), work)))
+        return np.concatenate(threads.run_all(_rollouts, work))
 
 
-_THREADS = max(1, min(4, os.cpu_count() or 1))
-_POOL: ThreadPoolExecutor | None = None
-
-
-def _pool() -> ThreadPoolExecutor:
-    global _POOL
-    if _POOL is None:
-        _POOL = ThreadPoolExecutor(max_workers=_THREADS, thread_name_prefix="rollouts")
-    return _POOL
-
-
-def _forget_pool() -> None:
-    """A forked worker process has the pool but not its threads: it makes its own."""
-    global _POOL
-    _POOL = None
-
-
-os.register_at_fork(after_in_child=_forget_pool)
 
 
 @njit(cache=True, nogil=True)

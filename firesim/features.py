@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 import shapely
@@ -64,6 +66,21 @@ class TaskFeatures:
         return self.values[:, self.names.index(name)]
 
 
+class Neighbours(NamedTuple):
+    """A sparse (B, B) relation in CSR form: building b's neighbours are
+    indices[indptr[b]:indptr[b + 1]] (increasing), with their values."""
+
+    indptr: np.ndarray  # (B + 1,) int64
+    indices: np.ndarray  # int64
+    values: np.ndarray  # float64
+
+    @classmethod
+    def where(cls, matrix: np.ndarray, kept: np.ndarray) -> Neighbours:
+        rows, cols = np.nonzero(kept)  # row-major: each row's columns increase
+        indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=matrix.shape[0]))])
+        return cls(indptr.astype(np.int64), cols.astype(np.int64), matrix[rows, cols].astype(np.float64))
+
+
 @dataclass(frozen=True)
 class WorldGeometry:
     """What the features need of a world that never changes."""
@@ -71,6 +88,17 @@ class WorldGeometry:
     relative_size: np.ndarray  # (B,) area / mean area
     gap: np.ndarray  # (B, B) wall-to-wall metres, inf on the diagonal and beyond the cutoff
     blur: np.ndarray  # (B, B) Gaussian weights between centroids, zero diagonal
+
+    @cached_property
+    def near(self) -> Neighbours:
+        """The pairs with a finite gap: only these can be a nearest other task."""
+        return Neighbours.where(self.gap, np.isfinite(self.gap))
+
+    @cached_property
+    def around(self) -> Neighbours:
+        """The pairs of nonzero blur weight: only these add to a blurred sum (in a large town
+        most weights underflow to exactly zero, so skipping them changes no sum)."""
+        return Neighbours.where(self.blur, self.blur != 0.0)
 
 
 def world_geometry(world: World) -> WorldGeometry:
@@ -114,9 +142,11 @@ class TaskFeaturizer:
         """
         tasks = np.ascontiguousarray(tasks, dtype=np.int64)
         values = np.empty((len(tasks), len(FEATURE_NAMES)))
+        near, around = self.geo.near, self.geo.around
         features_into(tasks, np.asarray(burning, dtype=np.bool_), np.asarray(health, dtype=np.float64),
                       np.ascontiguousarray(travel_time, dtype=np.float64), self.geo.relative_size,
-                      self.geo.gap, self.geo.blur, self._static, self._cached_count, values)
+                      near.indptr, near.indices, near.values, around.indptr, around.indices, around.values,
+                      self._static, self._cached_count, values)
         return TaskFeatures(FEATURE_NAMES, values, tasks)
 
 
@@ -127,40 +157,47 @@ def task_features(geo: WorldGeometry, tasks: np.ndarray, burning: np.ndarray, he
 
 
 @njit(cache=True, nogil=True)
-def features_into(tasks, burning, health, travel_time, relative_size, gap, blur, static, cached_count,
-                  values):  # pragma: no cover - compiled
-    """The feature matrix (n_tasks x 9, FEATURE_NAMES order) of `tasks` into `values`.
+def features_into(tasks, burning, health, travel_time, relative_size, near_ptr, near, gap, around_ptr, around, blur,
+                  static, cached_count, values):  # pragma: no cover - compiled
+    """The feature matrix (n_tasks x 9, FEATURE_NAMES order) of `tasks` (increasing) into `values`.
 
     static: (B, 2) per building, the parts that depend only on the set of tasks (nearest other
     task, blurred size); recomputed when the number of tasks (which only shrinks) differs from
-    cached_count[0]. burning, health, relative_size: (B,); gap, blur: (B, B); travel_time:
-    (n_agents, n_tasks) seconds.
+    cached_count[0]. burning, health, relative_size: (B,); travel_time: (n_agents, n_tasks)
+    seconds. The gaps and blur weights come as CSR rows (`Neighbours`): near_ptr, near, gap the
+    finite gaps, around_ptr, around, blur the nonzero weights. Each sum runs over the other
+    tasks in increasing order, the pairs left out adding exact zeros, so it is the dense sum.
     """
-    n = tasks.size
+    n, n_buildings = tasks.size, relative_size.size
+    is_task = np.zeros(n_buildings, dtype=np.bool_)
+    size_term = np.zeros(n_buildings)  # per building: what it adds to a sum as a task, 0 if it is none
+    health_term, intact_term = np.zeros(n_buildings), np.zeros(n_buildings)
+    for i in range(n):
+        b = tasks[i]
+        is_task[b] = True
+        size_term[b] = relative_size[b]
+        health_term[b] = health[b]
+        intact_term[b] = relative_size[b] * health[b] * (0.0 if burning[b] else 1.0)
     if cached_count[0] != n:
         for i in range(n):
             b = tasks[i]
             nearest, blurred = np.inf, 0.0
-            for j in range(n):
-                other = tasks[j]
-                nearest = min(nearest, gap[b, other])
-                blurred += blur[b, other] * relative_size[other]
+            for p in range(near_ptr[b], near_ptr[b + 1]):
+                if is_task[near[p]]:
+                    nearest = min(nearest, gap[p])
+            for p in range(around_ptr[b], around_ptr[b + 1]):
+                blurred += blur[p] * size_term[around[p]]
             static[b, 0] = math.exp(-nearest / GAP_SCALE) if n > 1 else 0.0
             static[b, 1] = blurred / DENSITY_SCALE
         cached_count[0] = n
     n_agents = travel_time.shape[0]
-    task_health, task_intact = np.empty(n), np.empty(n)
-    for j in range(n):
-        other = tasks[j]
-        task_health[j] = health[other]
-        task_intact[j] = relative_size[other] * health[other] * (0.0 if burning[other] else 1.0)
     for i in range(n):
         b = tasks[i]
         blurred_health, threatened = 0.0, 0.0
-        for j in range(n):  # branch-free: a burning building adds an exact zero to what is threatened
-            weight = blur[b, tasks[j]]
-            blurred_health += weight * task_health[j]
-            threatened += weight * task_intact[j]
+        for p in range(around_ptr[b], around_ptr[b + 1]):  # a burning building adds an exact zero to the threat
+            weight, other = blur[p], around[p]
+            blurred_health += weight * health_term[other]
+            threatened += weight * intact_term[other]
         closest = np.inf
         for a in range(n_agents):
             closest = min(closest, travel_time[a, i])

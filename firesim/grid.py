@@ -96,30 +96,42 @@ def rasterise(world: World, cell: float, agent_radius: float, reach: float) -> G
     rows = max(1, math.ceil(world.size[1] / cell))
     owner = np.full((rows, cols), FREE, dtype=np.int32)
     passable = np.ones((rows, cols), dtype=bool)
-    near: list[tuple[np.ndarray, np.ndarray]] = [(np.empty(0, np.int64), np.empty(0))] * world.n_buildings
     margin = max(agent_radius, reach) + cell
+    # Every building's cells within the margin of its bounds, measured in one vectorised call.
+    footprints = np.array([b.footprint for b in world.buildings], dtype=object)
+    bounds = shapely.bounds(footprints)
+    c0 = np.maximum(np.floor((bounds[:, 0] - margin) / cell), 0).astype(np.int64)
+    r0 = np.maximum(np.floor((bounds[:, 1] - margin) / cell), 0).astype(np.int64)
+    c1 = np.minimum(np.ceil((bounds[:, 2] + margin) / cell), cols).astype(np.int64)
+    r1 = np.minimum(np.ceil((bounds[:, 3] + margin) / cell), rows).astype(np.int64)
+    counts = (r1 - r0) * (c1 - c0)
+    starts = np.concatenate([[0], np.cumsum(counts)])
+    of = np.repeat(np.arange(world.n_buildings), counts)
+    local = np.arange(starts[-1]) - starts[of]
+    width = (c1 - c0)[of]
+    rr, cc = r0[of] + local // width, c0[of] + local % width
+    x, y = (cc + 0.5) * cell, (rr + 0.5) * cell
+    shapely.prepare(footprints)
+    distance = shapely.distance(footprints[of], shapely.points(x, y))  # 0 inside, metres to the wall outside
+    # A centre on an edge counts for the footprint to its upper right, as the cells are
+    # half-open: the tiny nudge makes containment of edge centres [x0, x1) x [y0, y1).
+    nudge = cell * 1e-7
+    inside = shapely.contains_xy(footprints[of], x + nudge, y + nudge)
+    near: list[tuple[np.ndarray, np.ndarray]] = []
     areas = np.array([b.area for b in world.buildings])
+    for index in range(world.n_buildings):
+        part = slice(starts[index], starts[index + 1])
+        near.append((rr[part] * cols + cc[part], distance[part]))
     for index in np.argsort(areas, kind="stable"):
-        building = world.buildings[index]
-        footprint = building.footprint
-        shapely.prepare(footprint)
-        x0, y0, x1, y1 = footprint.bounds
-        c0, r0 = max(math.floor((x0 - margin) / cell), 0), max(math.floor((y0 - margin) / cell), 0)
-        c1, r1 = min(math.ceil((x1 + margin) / cell), cols), min(math.ceil((y1 + margin) / cell), rows)
-        rr, cc = np.mgrid[r0:r1, c0:c1]
-        rr, cc = rr.ravel(), cc.ravel()
-        x, y = (cc + 0.5) * cell, (rr + 0.5) * cell
-        distance = shapely.distance(footprint, shapely.points(x, y))  # 0 inside, metres to the wall outside
-        # A centre on an edge counts for the footprint to its upper right, as the cells are
-        # half-open: the tiny nudge makes containment of edge centres [x0, x1) x [y0, y1).
-        nudge = cell * 1e-7
-        claim = shapely.contains_xy(footprint, x + nudge, y + nudge) & (owner[rr, cc] == FREE)
+        part = slice(starts[index], starts[index + 1])
+        br, bc = rr[part], cc[part]
+        claim = inside[part] & (owner[br, bc] == FREE)
         if claim.any():
-            owner[rr[claim], cc[claim]] = index
+            owner[br[claim], bc[claim]] = index
         else:
-            _claim_nearest_free(owner, building.centroid, cell, index)
-        passable[rr[distance < agent_radius], cc[distance < agent_radius]] = False
-        near[index] = (rr * cols + cc, distance)
+            _claim_nearest_free(owner, world.buildings[index].centroid, cell, index)
+        blocked = distance[part] < agent_radius
+        passable[br[blocked], bc[blocked]] = False
     passable &= owner == FREE
     flat_passable = passable.ravel()
     rings = [flat[(distance <= reach) & flat_passable[flat]] for flat, distance in near]

@@ -150,10 +150,10 @@ def _price(arrays: Arrays, world_of, episode_b_start, episodes, health, burning,
                        arrays.radius[wb0:wb1], arrays.cell[w], times[a])
             for t in range(count):
                 times[a, t] = times[a, t] * inverse_speed
-        geo = arrays.geo_start[w]
-        gap = arrays.gap[geo:geo + n * n].reshape((n, n))
-        blur = arrays.blur[geo:geo + n * n].reshape((n, n))
-        features_into(own, burning[b0:b1], health[b0:b1], times, arrays.relative_size[wb0:wb1], gap, blur,
+        geo, near, around = arrays.geo_start[w], arrays.near_start[w], arrays.around_start[w]
+        features_into(own, burning[b0:b1], health[b0:b1], times, arrays.relative_size[wb0:wb1],
+                      arrays.near_ptr[geo:geo + n + 1], arrays.near[near:], arrays.gap[near:],
+                      arrays.around_ptr[geo:geo + n + 1], arrays.around[around:], arrays.blur[around:],
                       static[b0:b1], cached_count[e:e + 1], features[b0:b0 + count])
 
 

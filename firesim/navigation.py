@@ -20,10 +20,12 @@ import numpy as np
 from numba import njit
 from scipy.ndimage import distance_transform_edt
 
+from firesim import threads
 from firesim.grid import EAGER_LIMIT, Grid
 
 # Neighbour offsets (d_row, d_col); the first four are orthogonal, the last four diagonal.
 _OFFSETS = np.array([(0, 1), (1, 0), (0, -1), (-1, 0), (1, 1), (1, -1), (-1, -1), (-1, 1)])
+_CELLS_PER_THREAD = 50_000  # field cells worth handing to a thread of their own
 _DIAGONAL_NEEDS = {4: (0, 1), 5: (1, 2), 6: (2, 3), 7: (3, 0)}  # orthogonal moves a diagonal passes
 
 
@@ -44,6 +46,7 @@ class NavigationFields:
         for k, (a, b) in _DIAGONAL_NEEDS.items():
             moves[:, :, k] &= moves[:, :, a] & moves[:, :, b]
         self.moves = moves.reshape(rows * cols, 8)
+        self.move_mask = np.packbits(self.moves, axis=1, bitorder="little")[:, 0]  # bit k: moves[:, k]
         neighbour = np.arange(rows * cols)[:, None] + _OFFSETS[:, 0] * cols + _OFFSETS[:, 1]
         self.neighbour = np.where(self.moves, neighbour, 0)
         self.step_length = np.where(np.arange(8) < 4, grid.cell, grid.cell * math.sqrt(2.0))
@@ -79,8 +82,11 @@ class NavigationFields:
                 grown[:used] = self.fields[:used]
                 self.fields = grown
             starts = used + n * np.arange(missing.size)
-            fill_fields(self.fields, starts, missing, self._ring_start, self._ring_cells, self.moves,
-                        self._step_offset, self.step_length)
+            # Fields are independent: spread them over the cores once there is enough work.
+            pieces = min(threads.THREADS, missing.size, max(1, missing.size * n // _CELLS_PER_THREAD))
+            threads.run_all(fill_fields, [(self.fields, starts[part], missing[part], self._ring_start, self._ring_cells,
+                                           self.move_mask, self._step_offset, self.step_length)
+                                          for part in np.array_split(np.arange(missing.size), pieces)])
             self.field_start[missing] = starts
         return missing
 
@@ -111,62 +117,75 @@ class NavigationFields:
 
 
 @njit(cache=True, nogil=True)
-def fill_fields(fields, starts, buildings, ring_start, ring_cells, moves, step_offset,
+def fill_fields(fields, starts, buildings, ring_start, ring_cells, move_mask, step_offset,
                 step_length):  # pragma: no cover - compiled
     """Each building's geodesic field from its ring cells, into fields[starts[i]:starts[i] + n_cells]."""
-    n = moves.shape[0]
+    n = move_mask.size
+    dist = np.empty(n)
+    queue = np.empty((2, 4 * n + ring_cells.size), dtype=np.int64)  # pages are touched only as used
+    key = np.empty((2, 4 * n + ring_cells.size))
     for i in range(buildings.size):
         b = buildings[i]
         ring = ring_cells[ring_start[b]:ring_start[b + 1]]
-        fields[starts[i]:starts[i] + n] = _geodesic(ring, moves, step_offset, step_length, n)
+        _geodesic(ring, move_mask, step_offset, step_length, dist, queue, key)
+        out = fields[starts[i]:starts[i] + n]
+        for c in range(n):
+            out[c] = dist[c]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _relax(v, candidate, dist, queue, key, tail):  # pragma: no cover - compiled
+    """Lower v's distance to `candidate` if shorter, queueing it; returns the queue's new tail."""
+    if candidate < dist[v]:
+        dist[v] = candidate
+        queue[tail] = v
+        key[tail] = candidate
+        return tail + 1
+    return tail
 
 
 @njit(cache=True, nogil=True)
-def _geodesic(sources, moves, step_offset, step_length, n):  # pragma: no cover - compiled
-    """Exact 8-connected shortest distances from any source cell (Dijkstra, multi-source).
+def _geodesic(sources, move_mask, step_offset, step_length, dist, queue, key):  # pragma: no cover - compiled
+    """Exact 8-connected shortest distances from any source cell (Dijkstra, multi-source) into `dist`
+    (inf where unreachable); queue and key are (2, >= 4 n + sources) work space.
 
     With only two edge lengths, two first-in first-out queues replace the heap: a queue filled
     in the order nodes are settled stays sorted, so taking the smaller head settles nodes in
     increasing distance, as Dijkstra does, in linear time. Every node's distance is the same
-    float sum a heap-based Dijkstra computes (the minimum over its settled neighbours).
+    float sum a heap-based Dijkstra computes (the minimum over its settled neighbours). An
+    entry whose key is no longer its node's distance is stale and skipped.
     """
-    dist = np.full(n, np.inf)
-    done = np.zeros(n, dtype=np.bool_)
-    queue = np.empty((2, 4 * n + sources.size), dtype=np.int64)
-    key = np.empty((2, 4 * n + sources.size))
-    head = np.zeros(2, dtype=np.int64)
-    tail = np.zeros(2, dtype=np.int64)
+    dist[:] = np.inf
+    ortho_queue, diagonal_queue, ortho_key, diagonal_key = queue[0], queue[1], key[0], key[1]
+    ortho_head = diagonal_head = ortho_tail = diagonal_tail = 0
+    ortho, diagonal = step_length[0], step_length[4]
     for s in sources:
         if dist[s] > 0.0:
             dist[s] = 0.0
-            queue[0, tail[0]] = s
-            key[0, tail[0]] = 0.0
-            tail[0] += 1
-    while head[0] < tail[0] or head[1] < tail[1]:
-        if head[1] >= tail[1] or (head[0] < tail[0] and key[0, head[0]] <= key[1, head[1]]):
-            which = 0
+            ortho_queue[ortho_tail] = s
+            ortho_key[ortho_tail] = 0.0
+            ortho_tail += 1
+    while True:
+        if ortho_head < ortho_tail and (diagonal_head >= diagonal_tail
+                                        or ortho_key[ortho_head] <= diagonal_key[diagonal_head]):
+            u, here = ortho_queue[ortho_head], ortho_key[ortho_head]
+            ortho_head += 1
+        elif diagonal_head < diagonal_tail:
+            u, here = diagonal_queue[diagonal_head], diagonal_key[diagonal_head]
+            diagonal_head += 1
         else:
-            which = 1
-        u = queue[which, head[which]]
-        head[which] += 1
-        if done[u]:
+            break
+        mask = move_mask[u]
+        if here != dist[u] or mask == 0:
             continue
-        done[u] = True
-        here = dist[u]
-        for k in range(8):
-            if moves[u, k]:
-                v = u + step_offset[k]  # in the grid: moves[u, k] says the neighbour exists and is open
-                candidate = here + step_length[k]
-                if candidate < dist[v]:
-                    dist[v] = candidate
-                    lane = 0 if k < 4 else 1
-                    queue[lane, tail[lane]] = v
-                    key[lane, tail[lane]] = candidate
-                    tail[lane] += 1
-    out = np.empty(n, dtype=np.float32)
-    for i in range(n):
-        out[i] = dist[i] if done[i] else np.inf
-    return out
+        # Unrolled over the eight moves: bit k of the mask says the k-th neighbour is open.
+        for k in range(4):
+            if mask & (1 << k):
+                ortho_tail = _relax(u + step_offset[k], here + ortho, dist, ortho_queue, ortho_key, ortho_tail)
+        for k in range(4, 8):
+            if mask & (1 << k):
+                diagonal_tail = _relax(u + step_offset[k], here + diagonal, dist, diagonal_queue, diagonal_key,
+                                       diagonal_tail)
 
 
 @njit(cache=True, nogil=True)
