@@ -196,10 +196,13 @@ class Layout:
         cells = [m.fire_grid.n_cells for m in self.models]
         grids = [m.grid.n_cells for m in self.models]
         kernels = [m.fire_grid.kernel for m in self.models]
+        # A batch of one world (one episode, a paired trial, a vector env on one town) uses its
+        # world's fields in place; a batch of several keeps them end to end in one array.
+        self._shares_fields = len(self.models) == 1
         self._field_parts = [m.navigation.fields[: m.navigation.known * m.grid.n_cells] for m in self.models]
         field_offset = _starts([p.size for p in self._field_parts])[:-1]
         field_start = _joined([np.where(m.navigation.field_start >= 0, m.navigation.field_start + offset, -1)
-                                      for m, offset in zip(self.models, field_offset, strict=True)])
+                               for m, offset in zip(self.models, field_offset, strict=True)])
         navs = [m.navigation for m in self.models]
         self.arrays = Arrays(
             b_start=b_start, c_start=_starts(cells), g_start=_starts(grids),
@@ -232,7 +235,7 @@ class Layout:
             around=_joined([m.geometry.around.indices for m in self.models]),
             blur=_joined([m.geometry.around.values for m in self.models]),
             around_start=_starts([m.geometry.around.indices.size for m in self.models])[:-1],
-            fields=_joined(self._field_parts) if self._field_parts else np.empty(0, np.float32),
+            fields=(self.models[0].navigation.fields if self._shares_fields else _joined(self._field_parts)),
         )
         self._fields_used = self.arrays.fields.size
         episode_sizes = [sizes[w] for w in self.world_of]
@@ -266,6 +269,11 @@ class Layout:
         w = int(self.world_of[episode])
         model = self.models[w]
         model.navigation.ensure(new)
+        if self._shares_fields:  # the world's array may have grown; fields already in use stay where they were
+            self.arrays = self.arrays._replace(fields=model.navigation.fields)
+            self.arrays.field_start[new] = model.navigation.field_start[new]
+            asked[new] = True
+            return
         global_ids = self.arrays.b_start[w] + new
         missing = np.unique(global_ids[self.arrays.field_start[global_ids] < 0])
         n = model.grid.n_cells

@@ -81,6 +81,11 @@ class Expert:
         self._fires_at_plan: np.ndarray | None = None
         self._between: np.ndarray | None = None  # building-to-building travel times, seconds
         self._between_of: WorldModel | None = None
+        self._clusters: np.ndarray | None = None  # per building, its fire cluster
+        self._clusters_of: WorldModel | None = None
+        self._kernel_cells: np.ndarray | None = None  # the cells in play of the kept kernel
+        self._kernel: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._kernel_of = None  # the fire grid it belongs to
         self.decisions = 0
         self.replanned = False  # did the last decision plan afresh?
         self.last_default: np.ndarray | None = None  # the market's allocation at the last plan
@@ -185,12 +190,23 @@ class Expert:
             self._between, self._between_of = between / model.config.agent_speed, model
         return self._between
 
-    @staticmethod
-    def _in_play(now: Situation) -> np.ndarray:
+    def _in_play(self, now: Situation) -> np.ndarray:
         """(B,) buildings in the same fire cluster as a burning one (gaps within the kernel's radius)."""
-        near = now.model.geometry.gap <= now.model.config.fire.kernel_radius
-        _, label = connected_components(near, directed=False)
-        return np.isin(label, label[now.burning])
+        if self._clusters_of is not now.model:
+            near = now.model.geometry.gap <= now.model.config.fire.kernel_radius
+            self._clusters, self._clusters_of = connected_components(near, directed=False)[1], now.model
+        return np.isin(self._clusters, self._clusters[now.burning])
+
+    def _kernel_among(self, fire_grid, in_play: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The heat kernel restricted to the cells in play (CSR pointers, indices, weights), kept
+        while the cells in play stay the same (they change only when a new cluster ignites)."""
+        if (self._kernel_of is not fire_grid or self._kernel_cells is None
+                or not np.array_equal(self._kernel_cells, in_play)):
+            kernel = fire_grid.kernel[in_play][:, in_play]  # the environment's own, restricted
+            kernel.sort_indices()
+            self._kernel = (kernel.indptr.astype(np.int64), kernel.indices.astype(np.int64), kernel.data)
+            self._kernel_cells, self._kernel_of = in_play, fire_grid
+        return self._kernel
 
     def rollout(self, now: Situation, candidates: np.ndarray, samples: int = 1) -> np.ndarray:
         """Value kept at the horizon by each row of `candidates` (C,).
@@ -213,12 +229,11 @@ class Expert:
         # Only the cells fire can reach matter: those of buildings linked to a burning one by
         # gaps the heat kernel spans. Elsewhere every candidate keeps the same value.
         in_play = np.flatnonzero(self._in_play(now)[fire_grid.building_of_cell])
-        kernel = fire_grid.kernel[in_play][:, in_play]  # the environment's own, restricted
-        kernel.sort_indices()
+        indptr, indices, weights = self._kernel_among(fire_grid, in_play)
         draws = self._rng.random((settings.horizon, samples, in_play.size))
         sample_of = np.arange(n_candidates) // (n_candidates // samples)
-        arguments = (now.fuel[in_play], now.intensity[in_play], kernel.indptr.astype(np.int64),
-                     kernel.indices.astype(np.int64), kernel.data, fire_grid.building_of_cell[in_play])
+        arguments = (now.fuel[in_play], now.intensity[in_play], indptr, indices, weights,
+                     fire_grid.building_of_cell[in_play])
         constants = (config.fire.suppression, firemodel.update_constants(config.fire, config.dt), config.dt,
                      model.sizes, settings.burning_penalty)
         # Futures are independent columns: split them over the cores (the kernel releases the GIL),
@@ -227,8 +242,6 @@ class Expert:
         work = [(*arguments, np.ascontiguousarray(candidates[part], dtype=np.int64), eta[part], between, draws,
                  sample_of[part], *constants) for part in parts]
         return np.concatenate(threads.run_all(_rollouts, work))
-
-
 
 
 @njit(cache=True, nogil=True)

@@ -7,8 +7,9 @@
 | health          | fuel left in the building                                            | 0..1   |
 | closest_task    | exp(-gap / 10 m) to the nearest other task (wall to wall)            | 0..1   |
 | closest_agent   | exp(-travel time / 25 s) of the nearest responder                    | 0..1   |
-| blurred_size    | Gaussian-blurred (sigma 15 m) relative size of the other tasks, over | ~0..1  |
-|                 | 3 (about the density inside a block of the generated towns)          |        |
+| blurred_size    | Gaussian-blurred (sigma 15 m, cut at 90 m) relative size of the      | ~0..1  |
+|                 | other tasks, over 3 (about the density inside a block of the         |        |
+|                 | generated towns)                                                     |        |
 | blurred_health  | the same for health (how much intact building stands around it)      | ~0..1  |
 | constant        | 1                                                                    | 1      |
 | threatened_value| Gaussian-blurred value (relative size x health) of the other tasks   | ~0..1  |
@@ -50,6 +51,7 @@ FEATURE_MEANINGS = {
 GAP_SCALE = 10.0  # metres
 TRAVEL_SCALE = 25.0  # seconds
 BLUR_SIGMA = 15.0  # metres
+BLUR_CUTOFF = 6 * BLUR_SIGMA  # metres: a weight beyond (below 1.6e-8) counts as zero, so the blurred sums stay local
 DENSITY_SCALE = 3.0  # blurred sums over this: a fixed scale, so a density means the same in every world
 _GAP_CUTOFF = 60.0  # metres: beyond this exp(-gap/10) is ~0 and the gap is not computed
 
@@ -87,7 +89,7 @@ class WorldGeometry:
 
     relative_size: np.ndarray  # (B,) area / mean area
     gap: np.ndarray  # (B, B) wall-to-wall metres, inf on the diagonal and beyond the cutoff
-    blur: np.ndarray  # (B, B) Gaussian weights between centroids, zero diagonal
+    blur: np.ndarray  # (B, B) Gaussian weights between centroids, zero diagonal and beyond BLUR_CUTOFF
 
     @cached_property
     def near(self) -> Neighbours:
@@ -96,8 +98,7 @@ class WorldGeometry:
 
     @cached_property
     def around(self) -> Neighbours:
-        """The pairs of nonzero blur weight: only these add to a blurred sum (in a large town
-        most weights underflow to exactly zero, so skipping them changes no sum)."""
+        """The pairs of nonzero blur weight (within BLUR_CUTOFF): only these add to a blurred sum."""
         return Neighbours.where(self.blur, self.blur != 0.0)
 
 
@@ -116,7 +117,7 @@ def world_geometry(world: World) -> WorldGeometry:
         footprints = np.array([b.footprint for b in world.buildings], dtype=object)
         gap[i, j] = gap[j, i] = shapely.distance(footprints[i], footprints[j])  # wall to wall, 0 where they touch
     d2 = ((centroids[:, None, :] - centroids[None, :, :]) ** 2).sum(axis=2)
-    blur = np.exp(-d2 / (2 * BLUR_SIGMA**2))
+    blur = np.where(d2 <= BLUR_CUTOFF**2, np.exp(-d2 / (2 * BLUR_SIGMA**2)), 0.0)
     np.fill_diagonal(blur, 0.0)
     return WorldGeometry(relative_size, gap, blur)
 

@@ -169,33 +169,39 @@ def advance_rows(fuel, intensity, indptr, indices, weights, draws, suppression, 
                  new_intensity, heat):  # pragma: no cover - compiled
     """`advance_cells` for R futures in lockstep: arrays are (n, R), a future per column.
 
-    The heat of every column is summed over the cells burning in any column, in increasing
-    order, a burning-nowhere term adding an exact zero: each column is, bit for bit, what
-    `advance_cells` computes for it alone, and the inner loop runs over contiguous columns.
+    Heat matters only to a cell that may ignite, so it is gathered only there: first an upper
+    bound per cell, the heat every cell burning in some future sends at its highest intensity
+    over the futures (one pass, not one per future); a cell whose draw fails the ignition test
+    even at that bound cannot ignite (rounding is monotone, so the exact heat is never above it).
+    The others gather their exact heat from their kernel row, in increasing cells, the terms
+    from cells not burning being exact zeros: each column is, bit for bit, what
+    `advance_cells` computes for it alone.
     """
     n, rows = fuel.shape
-    heat[:, :] = 0.0
+    most = np.zeros(n)
     for j in range(n):
-        burns = False
+        level = 0.0
         for r in range(rows):
-            if intensity[j, r] > 0.0:
-                burns = True
-                break
-        if burns:
-            source = intensity[j]
+            level = max(level, intensity[j, r])
+        if level > 0.0:
             for k in range(indptr[j], indptr[j + 1]):
-                target, weight = heat[indices[k]], weights[k]
-                for r in range(rows):
-                    target[r] += weight * source[r]
-    maybe = 0
+                most[indices[k]] += weights[k] * level
     for i in range(n):
+        for r in range(rows):  # branch-free, so it vectorises
+            new_fuel[i, r], new_intensity[i, r], _ = _burn_cell(fuel[i, r], intensity[i, r], 0.0, draws[i, r],
+                                                                suppression[i, r], constants)
+        bound = constants[2] * most[i] * constants[3]  # the hazard at the bound, as _burn_cell computes it
+        gathered = False
         for r in range(rows):
-            new_fuel[i, r], new_intensity[i, r], ignitable = _burn_cell(fuel[i, r], intensity[i, r], heat[i, r],
-                                                                        draws[i, r], suppression[i, r], constants)
-            maybe += ignitable
-    if maybe:
-        for i in range(n):
-            for r in range(rows):
+            if draws[i, r] < bound and not intensity[i, r] > 0.0 and fuel[i, r] > 0.0:
+                if not gathered:
+                    received = heat[i]
+                    received[:] = 0.0
+                    for k in range(indptr[i], indptr[i + 1]):  # the kernel is symmetric: row i is what i receives
+                        weight, source = weights[k], intensity[indices[k]]
+                        for q in range(rows):
+                            received[q] += weight * source[q]
+                    gathered = True
                 if _ignites(fuel[i, r], intensity[i, r], heat[i, r], draws[i, r], constants):
                     new_intensity[i, r] = constants[4]
 
