@@ -86,6 +86,7 @@ class Expert:
         self._kernel_cells: np.ndarray | None = None  # the cells in play of the kept kernel
         self._kernel: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._kernel_of = None  # the fire grid it belongs to
+        self._draw_buffer = np.empty(0)
         self.decisions = 0
         self.replanned = False  # did the last decision plan afresh?
         self.last_default: np.ndarray | None = None  # the market's allocation at the last plan
@@ -197,6 +198,16 @@ class Expert:
             self._clusters, self._clusters_of = connected_components(near, directed=False)[1], now.model
         return np.isin(self._clusters, self._clusters[now.burning])
 
+    def _draws_for(self, shape: tuple[int, int, int]) -> np.ndarray:
+        """The rollouts' next uniform numbers, into a buffer kept between plans (fresh memory is
+        slow to touch, and a plan needs megabytes)."""
+        size = int(np.prod(shape))
+        if self._draw_buffer.size < size:
+            self._draw_buffer = np.empty(size)
+        draws = self._draw_buffer[:size].reshape(shape)
+        self._rng.random(out=draws)
+        return draws
+
     def _kernel_among(self, fire_grid, in_play: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The heat kernel restricted to the cells in play (CSR pointers, indices, weights), kept
         while the cells in play stay the same (they change only when a new cluster ignites)."""
@@ -230,7 +241,7 @@ class Expert:
         # gaps the heat kernel spans. Elsewhere every candidate keeps the same value.
         in_play = np.flatnonzero(self._in_play(now)[fire_grid.building_of_cell])
         indptr, indices, weights = self._kernel_among(fire_grid, in_play)
-        draws = self._rng.random((settings.horizon, samples, in_play.size))
+        draws = self._draws_for((settings.horizon, samples, in_play.size))
         sample_of = np.arange(n_candidates) // (n_candidates // samples)
         arguments = (now.fuel[in_play], now.intensity[in_play], indptr, indices, weights,
                      fire_grid.building_of_cell[in_play])
@@ -238,7 +249,7 @@ class Expert:
                      model.sizes, settings.burning_penalty)
         # Futures are independent columns: split them over the cores (the kernel releases the GIL),
         # each column computed exactly as it would be with all the others.
-        parts = np.array_split(np.arange(n_candidates), min(threads.THREADS, max(1, n_candidates // 8)))
+        parts = np.array_split(np.arange(n_candidates), min(threads.THREADS, max(1, n_candidates // 6)))
         work = [(*arguments, np.ascontiguousarray(candidates[part], dtype=np.int64), eta[part], between, draws,
                  sample_of[part], *constants) for part in parts]
         return np.concatenate(threads.run_all(_rollouts, work))
@@ -249,7 +260,7 @@ def _rollouts(fuel0, intensity0, indptr, indices, weights, building_of_cell, can
               sample_of, suppression_per_crew, constants, dt, sizes, penalty):  # pragma: no cover
     """Each candidate's future: responders travel for their real travel time, work until their
     building is out, then go to the nearest building still burning; the fire advances with the
-    environment's update (all futures in lockstep, `advance_rows`) and draws[step, sample_of[c]].
+    environment's update (all futures in lockstep, `advance_futures`) and draws[step, sample_of[c]].
     Returns the value kept at the horizon by each candidate (a building still
     burning counts `penalty` of its value as lost)."""
     n_candidates, n_agents = candidates.shape
@@ -259,19 +270,17 @@ def _rollouts(fuel0, intensity0, indptr, indices, weights, building_of_cell, can
     for i in range(n):
         fuel[i, :] = fuel0[i]
         intensity[i, :] = intensity0[i]
-    new_fuel, new_intensity = np.empty_like(fuel), np.empty_like(fuel)
-    heat, suppression, step_draws = np.empty_like(fuel), np.empty_like(fuel), np.empty_like(fuel)
+    new_fuel, new_intensity, heat = np.empty_like(fuel), np.empty_like(fuel), np.empty_like(fuel)
     targets, eta = candidates.copy(), eta0.copy()
     lit = np.zeros((n_candidates, n_buildings), dtype=np.bool_)
+    any_lit = False
+    for i in range(n):
+        for c in range(n_candidates):
+            if intensity[i, c] > 0.0:
+                lit[c, building_of_cell[i]] = True
+                any_lit = True
     crews = np.zeros((n_buildings, n_candidates))
     for step in range(horizon):
-        lit[:, :] = False
-        any_lit = False
-        for i in range(n):
-            for c in range(n_candidates):
-                if intensity[i, c] > 0.0:
-                    lit[c, building_of_cell[i]] = True
-                    any_lit = True
         if not any_lit:
             break  # nothing burns anywhere: nothing changes from here to the horizon
         crews[:, :] = 0.0
@@ -290,13 +299,9 @@ def _rollouts(fuel0, intensity0, indptr, indices, weights, building_of_cell, can
                         targets[c, a], eta[c, a] = UNASSIGNED, 0.0
                 if targets[c, a] != UNASSIGNED and eta[c, a] <= 0.0:
                     crews[targets[c, a], c] += 1.0
-        for i in range(n):
-            crew = crews[building_of_cell[i]]
-            for c in range(n_candidates):
-                suppression[i, c] = crew[c] * suppression_per_crew
-                step_draws[i, c] = draws[step, sample_of[c], i]
-        firemodel.advance_rows(fuel, intensity, indptr, indices, weights, step_draws, suppression, constants,
-                               new_fuel, new_intensity, heat)
+        any_lit = firemodel.advance_futures(fuel, intensity, indptr, indices, weights, draws[step], sample_of, crews,
+                                            building_of_cell, suppression_per_crew, constants, new_fuel,
+                                            new_intensity, heat, lit)
         fuel, new_fuel = new_fuel, fuel
         intensity, new_intensity = new_intensity, intensity
         for c in range(n_candidates):

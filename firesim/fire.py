@@ -165,9 +165,15 @@ def advance_cells(fuel, intensity, indptr, indices, weights, draws, suppression,
 
 
 @njit(cache=True, nogil=True)
-def advance_rows(fuel, intensity, indptr, indices, weights, draws, suppression, constants, new_fuel,
-                 new_intensity, heat):  # pragma: no cover - compiled
-    """`advance_cells` for R futures in lockstep: arrays are (n, R), a future per column.
+def advance_futures(fuel, intensity, indptr, indices, weights, draws, sample_of, crews, building_of_cell, per_crew,
+                    constants, new_fuel, new_intensity, heat, lit):  # pragma: no cover - compiled
+    """`advance_cells` for R futures in lockstep: fuel, intensity, new_fuel, new_intensity and the
+    work space heat are (n, R), a future per column.
+
+    Future r takes its ignition numbers from draws[sample_of[r]] ((S, n): the futures of one
+    sample share them) and cell i loses crews[building_of_cell[i], r] * per_crew intensity per
+    second. lit (R, B) is set to whether each building burns in each future after the step;
+    returns whether anything burns in any.
 
     Heat matters only to a cell that may ignite, so it is gathered only there: first an upper
     bound per cell, the heat every cell burning in some future sends at its highest intensity
@@ -178,22 +184,32 @@ def advance_rows(fuel, intensity, indptr, indices, weights, draws, suppression, 
     `advance_cells` computes for it alone.
     """
     n, rows = fuel.shape
-    most = np.zeros(n)
+    most, hottest = np.zeros(n), np.zeros(n)
     for j in range(n):
         level = 0.0
         for r in range(rows):
             level = max(level, intensity[j, r])
+        hottest[j] = level
         if level > 0.0:
             for k in range(indptr[j], indptr[j + 1]):
                 most[indices[k]] += weights[k] * level
+    lit[:, :] = False
+    any_lit = False
     for i in range(n):
+        if hottest[i] == 0.0 and most[i] == 0.0:  # burns nowhere and no heat reaches it: nothing changes
+            new_fuel[i] = fuel[i]
+            new_intensity[i] = 0.0
+            continue
+        b = building_of_cell[i]
+        crew = crews[b]
         for r in range(rows):  # branch-free, so it vectorises
-            new_fuel[i, r], new_intensity[i, r], _ = _burn_cell(fuel[i, r], intensity[i, r], 0.0, draws[i, r],
-                                                                suppression[i, r], constants)
+            new_fuel[i, r], new_intensity[i, r], _ = _burn_cell(fuel[i, r], intensity[i, r], 0.0, 0.0,
+                                                                crew[r] * per_crew, constants)
         bound = constants[2] * most[i] * constants[3]  # the hazard at the bound, as _burn_cell computes it
         gathered = False
         for r in range(rows):
-            if draws[i, r] < bound and not intensity[i, r] > 0.0 and fuel[i, r] > 0.0:
+            draw = draws[sample_of[r], i]
+            if draw < bound and not intensity[i, r] > 0.0 and fuel[i, r] > 0.0:
                 if not gathered:
                     received = heat[i]
                     received[:] = 0.0
@@ -202,8 +218,13 @@ def advance_rows(fuel, intensity, indptr, indices, weights, draws, suppression, 
                         for q in range(rows):
                             received[q] += weight * source[q]
                     gathered = True
-                if _ignites(fuel[i, r], intensity[i, r], heat[i, r], draws[i, r], constants):
+                if _ignites(fuel[i, r], intensity[i, r], heat[i, r], draw, constants):
                     new_intensity[i, r] = constants[4]
+        for r in range(rows):
+            if new_intensity[i, r] > 0.0:
+                lit[r, b] = True
+                any_lit = True
+    return any_lit
 
 
 @njit(cache=True, nogil=True, inline="always")

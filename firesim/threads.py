@@ -8,14 +8,14 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
-THREADS = max(1, min(4, os.cpu_count() or 1))
+THREADS = max(1, min(4, os.cpu_count() or 1))  # the calling thread and THREADS - 1 of the pool
 _POOL: ThreadPoolExecutor | None = None
 
 
 def _pool() -> ThreadPoolExecutor:
     global _POOL
     if _POOL is None:
-        _POOL = ThreadPoolExecutor(max_workers=THREADS, thread_name_prefix="kernels")
+        _POOL = ThreadPoolExecutor(max_workers=max(1, THREADS - 1), thread_name_prefix="kernels")
     return _POOL
 
 
@@ -29,7 +29,9 @@ os.register_at_fork(after_in_child=_forget_pool)
 
 
 def run_all(work: Callable[..., Any], jobs: Sequence[tuple]) -> list:
-    """work(*job) for every job, on the pool's threads when there is more than one job."""
+    """work(*job) for every job, in order: the first on the calling thread, the others on the pool's."""
     if len(jobs) <= 1:
         return [work(*job) for job in jobs]
-    return list(_pool().map(lambda job: work(*job), jobs))
+    others = [_pool().submit(work, *job) for job in jobs[1:]]
+    first = work(*jobs[0])
+    return [first] + [future.result() for future in others]

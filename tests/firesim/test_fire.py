@@ -170,26 +170,36 @@ def test_a_batch_of_fires_steps_row_for_row_as_each_alone_draw_for_draw():
     assert (intensity > 0).any()  # the fires were alive: the comparison meant something
 
 
-def test_lockstep_columns_are_each_cell_update_alone():
-    from firesim.fire import advance_cells, advance_rows, update_constants
+def test_lockstep_futures_are_each_cell_update_alone():
+    """Futures sharing draws by sample and suppression by building, each column the update alone."""
+    from firesim.fire import advance_cells, advance_futures, update_constants
 
     _, fg = fire_grid_of(calibration_world())
     rng = np.random.default_rng(3)
-    n, rows = fg.n_cells, 7
-    fuel = np.where(rng.random((n, rows)) < 0.1, 0.0, rng.random((n, rows)))
-    intensity = np.where(rng.random((n, rows)) < 0.2, rng.random((n, rows)), 0.0)
-    draws, suppression = rng.random((n, rows)), np.where(rng.random((n, rows)) < 0.3, 0.07, 0.0)
-    constants = update_constants(PARAMS, 1.0)
+    n, rows, samples = fg.n_cells, 7, 3
     k = fg.kernel
-    new_fuel, new_intensity, heat = np.empty((n, rows)), np.empty((n, rows)), np.empty((n, rows))
-    advance_rows(fuel, intensity, k.indptr, k.indices, k.data, draws, suppression, constants, new_fuel,
-                 new_intensity, heat)
-    for r in range(rows):
-        one_fuel, one_intensity = np.empty(n), np.empty(n)
-        advance_cells(fuel[:, r].copy(), intensity[:, r].copy(), k.indptr, k.indices, k.data, draws[:, r].copy(),
-                      suppression[:, r].copy(), constants, one_fuel, one_intensity, np.empty(n))
-        np.testing.assert_array_equal(new_fuel[:, r], one_fuel)
-        np.testing.assert_array_equal(new_intensity[:, r], one_intensity)
+    constants = update_constants(PARAMS, 1.0)
+    for _ in range(5):
+        fuel = np.where(rng.random((n, rows)) < 0.1, 0.0, rng.random((n, rows)))
+        intensity = np.where(rng.random((n, rows)) < 0.2, rng.random((n, rows)), 0.0)
+        draws, sample_of = rng.random((samples, n)) ** 3, rng.integers(0, samples, rows)  # small draws: many ignite
+        crews = rng.integers(0, 3, (fg.n_buildings, rows)).astype(float)
+        new_fuel, new_intensity, heat = np.empty((n, rows)), np.empty((n, rows)), np.empty((n, rows))
+        lit = np.empty((rows, fg.n_buildings), dtype=bool)
+        any_lit = advance_futures(fuel, intensity, k.indptr, k.indices, k.data, draws, sample_of, crews,
+                                  fg.building_of_cell, 0.07, constants, new_fuel, new_intensity, heat, lit)
+        for r in range(rows):
+            one_fuel, one_intensity = np.empty(n), np.empty(n)
+            suppression = crews[fg.building_of_cell, r] * 0.07
+            advance_cells(fuel[:, r].copy(), intensity[:, r].copy(), k.indptr, k.indices, k.data,
+                          draws[sample_of[r]].copy(), suppression, constants, one_fuel, one_intensity, np.empty(n))
+            np.testing.assert_array_equal(new_fuel[:, r], one_fuel)
+            np.testing.assert_array_equal(new_intensity[:, r], one_intensity)
+            burning = np.bincount(fg.building_of_cell, one_intensity > 0, fg.n_buildings) > 0
+            np.testing.assert_array_equal(lit[r], burning)
+        assert any_lit == bool(lit.any())
+        ignited = (new_intensity == constants[4]) & ~(intensity > 0)
+        assert ignited.any()  # ignitions happened: the gathered heat was tested
 
 
 def test_the_update_is_the_sparse_product_model_exactly():
