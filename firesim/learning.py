@@ -25,10 +25,14 @@ from learner.policy import LinearPolicy
 TRAINING = {"regularization": 0.001, "step_size": 10.0, "schedule": "constant", "loss_scale": 10.0}
 
 # The boosted model (LEARCH) starts where the linear MMP ends and adds stumps over random
-# subsets of three features, 2 s each, under a 60 s margin. From a zero bias, or with every
-# feature open to every tree, the trees split on closest_agent alone (the one feature that
-# separates the six scenes' few points) and lose to the default (37-49 of 100 trials won).
-BOOSTING = {"iterations": 300, "step_size": 2.0, "depth": 1, "min_leaf": 1, "loss_scale": 60.0,
+# subsets of three features, 2 s each, until every demonstration wins by a 20 s margin (twice
+# the linear one): the trees widen the decisions the linear bias makes narrowly. The margin was
+# chosen on paired trials of seeds 7 and 11, never those of the acceptance check: a wider one
+# adds more trees and generalises worse (30 s: 9 trees, 91 and 86 of 100 won; 40 s: 14, 81;
+# 60 s: 24, 76 and 79), a narrower one leaves nothing to correct. From a zero bias, or with
+# every feature open to every tree, the trees split on closest_agent alone (the one feature
+# that separates the six scenes' few points) and lose to the default (37-49 of 100 won).
+BOOSTING = {"iterations": 300, "step_size": 2.0, "depth": 1, "min_leaf": 1, "loss_scale": 20.0,
             "features_per_tree": 3, "seed": 0}
 
 
