@@ -104,11 +104,11 @@ def rasterise(world: World, cell: float, agent_radius: float, reach: float) -> G
     r0 = np.maximum(np.floor((bounds[:, 1] - margin) / cell), 0).astype(np.int64)
     c1 = np.minimum(np.ceil((bounds[:, 2] + margin) / cell), cols).astype(np.int64)
     r1 = np.minimum(np.ceil((bounds[:, 3] + margin) / cell), rows).astype(np.int64)
-    counts = (r1 - r0) * (c1 - c0)
+    counts = np.maximum(r1 - r0, 0) * np.maximum(c1 - c0, 0)  # none for a footprint off the grid
     starts = np.concatenate([[0], np.cumsum(counts)])
     of = np.repeat(np.arange(world.n_buildings), counts)
     local = np.arange(starts[-1]) - starts[of]
-    width = (c1 - c0)[of]
+    width = np.maximum(c1 - c0, 1)[of]
     rr, cc = r0[of] + local // width, c0[of] + local % width
     x, y = (cc + 0.5) * cell, (rr + 0.5) * cell
     shapely.prepare(footprints)

@@ -178,7 +178,7 @@ def _geodesic(sources, move_mask, step_offset, step_length, dist, queue, key):  
         mask = move_mask[u]
         if here != dist[u] or mask == 0:
             continue
-        # Unrolled over the eight moves: bit k of the mask says the k-th neighbour is open.
+        # Bit k of the mask says the k-th neighbour is open (loops of constant length: the compiler unrolls them).
         for k in range(4):
             if mask & (1 << k):
                 ortho_tail = _relax(u + step_offset[k], here + ortho, dist, ortho_queue, ortho_key, ortho_tail)
