@@ -262,7 +262,10 @@ def _rollouts(fuel0, intensity0, indptr, indices, weights, building_of_cell, can
     building is out, then go to the nearest building still burning; the fire advances with the
     environment's update (all futures in lockstep, `advance_futures`) and draws[step, sample_of[c]].
     Returns the value kept at the horizon by each candidate (a building still
-    burning counts `penalty` of its value as lost)."""
+    burning counts `penalty` of its value as lost).
+
+    A future whose fire is out never changes again (no aftershocks in a rollout): its value is
+    taken then and the lockstep goes on over the live futures only."""
     n_candidates, n_agents = candidates.shape
     horizon, n = draws.shape[0], fuel0.size
     n_buildings = sizes.size
@@ -271,20 +274,39 @@ def _rollouts(fuel0, intensity0, indptr, indices, weights, building_of_cell, can
         fuel[i, :] = fuel0[i]
         intensity[i, :] = intensity0[i]
     new_fuel, new_intensity, heat = np.empty_like(fuel), np.empty_like(fuel), np.empty_like(fuel)
-    targets, eta = candidates.copy(), eta0.copy()
+    targets, eta, sample = candidates.copy(), eta0.copy(), sample_of.copy()
+    origin = np.arange(n_candidates)  # which candidate each column plays
     lit = np.zeros((n_candidates, n_buildings), dtype=np.bool_)
-    any_lit = False
     for i in range(n):
         for c in range(n_candidates):
             if intensity[i, c] > 0.0:
                 lit[c, building_of_cell[i]] = True
-                any_lit = True
+    values = np.empty(n_candidates)
     crews = np.zeros((n_buildings, n_candidates))
-    for step in range(horizon):
-        if not any_lit:
-            break  # nothing burns anywhere: nothing changes from here to the horizon
+    live = n_candidates
+    for step in range(horizon + 1):
+        retired = 0
+        for c in range(live):  # retire the futures whose fire is out
+            if not lit[c].any():
+                values[origin[c]] = _value(fuel[:, c], intensity[:, c], building_of_cell, sizes, penalty)
+                retired += 1
+        if retired:  # the live futures, in order, in arrays of their own size
+            keep = np.empty(live - retired, dtype=np.int64)
+            k = 0
+            for c in range(live):
+                if lit[c].any():
+                    keep[k] = c
+                    k += 1
+            live = keep.size
+            fuel, intensity = np.ascontiguousarray(fuel[:, keep]), np.ascontiguousarray(intensity[:, keep])
+            new_fuel, new_intensity, heat = np.empty_like(fuel), np.empty_like(fuel), np.empty_like(fuel)
+            targets, eta, lit = targets[keep], eta[keep], lit[keep]
+            sample, origin = sample[keep], origin[keep]
+            crews = np.zeros((n_buildings, live))
+        if live == 0 or step == horizon:
+            break
         crews[:, :] = 0.0
-        for c in range(n_candidates):
+        for c in range(live):
             for a in range(n_agents):
                 target = targets[c, a]
                 if target != UNASSIGNED and eta[c, a] <= 0.0 and not lit[c, target]:
@@ -299,27 +321,33 @@ def _rollouts(fuel0, intensity0, indptr, indices, weights, building_of_cell, can
                         targets[c, a], eta[c, a] = UNASSIGNED, 0.0
                 if targets[c, a] != UNASSIGNED and eta[c, a] <= 0.0:
                     crews[targets[c, a], c] += 1.0
-        any_lit = firemodel.advance_futures(fuel, intensity, indptr, indices, weights, draws[step], sample_of, crews,
-                                            building_of_cell, suppression_per_crew, constants, new_fuel,
-                                            new_intensity, heat, lit)
+        firemodel.advance_futures(fuel, intensity, indptr, indices, weights, draws[step], sample, crews,
+                                  building_of_cell, suppression_per_crew, constants, new_fuel, new_intensity, heat, lit)
         fuel, new_fuel = new_fuel, fuel
         intensity, new_intensity = new_intensity, intensity
-        for c in range(n_candidates):
+        for c in range(live):
             for a in range(n_agents):
                 eta[c, a] -= dt
-    values = np.empty(n_candidates)
-    for c in range(n_candidates):
-        health = np.zeros(n_buildings)
-        count = np.zeros(n_buildings)
-        still = np.zeros(n_buildings, dtype=np.bool_)
-        for i in range(n):
-            b = building_of_cell[i]
-            health[b] += fuel[i, c]
-            count[b] += 1.0
-            still[b] = still[b] or intensity[i, c] > 0.0
-        total = 0.0
-        for b in range(n_buildings):
-            kept = health[b] / max(count[b], 1.0) * sizes[b]
-            total += kept * (1.0 - penalty) if still[b] else kept
-        values[c] = total
+    for c in range(live):  # the futures still burning at the horizon
+        values[origin[c]] = _value(fuel[:, c], intensity[:, c], building_of_cell, sizes, penalty)
     return values
+
+
+@njit(cache=True, nogil=True)
+def _value(fuel, intensity, building_of_cell, sizes, penalty):  # pragma: no cover - compiled
+    """Footprint kept by one future: each building's mean fuel times its size, a building still
+    burning counting `penalty` of it as lost."""
+    n_buildings = sizes.size
+    health = np.zeros(n_buildings)
+    count = np.zeros(n_buildings)
+    still = np.zeros(n_buildings, dtype=np.bool_)
+    for i in range(fuel.size):
+        b = building_of_cell[i]
+        health[b] += fuel[i]
+        count[b] += 1.0
+        still[b] = still[b] or intensity[i] > 0.0
+    total = 0.0
+    for b in range(n_buildings):
+        kept = health[b] / max(count[b], 1.0) * sizes[b]
+        total += kept * (1.0 - penalty) if still[b] else kept
+    return total
