@@ -242,6 +242,8 @@ class Layout:
         self.episode_b_start = _starts(episode_sizes)
         self.episode_c_start = _starts([cells[w] for w in self.world_of])
         self.all_eager = bool(self.arrays.eager.all())
+        self.episodes = np.arange(self.n_episodes)
+        self.fire_constants = firemodel.update_constants(self.config.fire, self.config.dt)  # as the kernels take them
 
     @property
     def n_episodes(self) -> int:
@@ -360,7 +362,7 @@ def step(layout: Layout, state: BatchState, targets: np.ndarray) -> BatchState:
     """Advance every episode one tick with these targets ((episodes, agents) building indices, -1 for none)."""
     config, arrays = layout.config, layout.arrays
     targets = np.asarray(targets, dtype=np.int64).reshape(state.targets.shape)
-    episodes = np.arange(layout.n_episodes)
+    episodes = layout.episodes
     # In a large world a responder with no fire to fight waits where it is: walking it to the
     # nearest intact building would cost a navigation field over the whole town.
     heading = targets != UNASSIGNED
@@ -392,7 +394,7 @@ def step(layout: Layout, state: BatchState, targets: np.ndarray) -> BatchState:
         rng.random(out=draws[layout.cells(e)])
     _burn(arrays, layout.world_of, layout.episode_c_start, layout.episode_b_start, episodes, state.fuel,
           state.intensity, draws, targets, working, config.fire.suppression,
-          firemodel.update_constants(config.fire, config.dt), fuel, intensity, health, burning)
+          layout.fire_constants, fuel, intensity, health, burning)
     rate, none = config.fire.aftershock_rate * config.dt, np.empty(0, dtype=np.int64)
     counts = [rng.poisson(rate) for rng in state.aftershock_rngs]
     struck = tuple(_aftershocks(layout, e, count, state.aftershock_rngs[e], fuel, intensity, burning) if count else none
