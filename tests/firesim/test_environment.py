@@ -106,6 +106,28 @@ def test_a_large_world_shared_in_a_batch_prices_each_episode_by_its_own_history(
             np.testing.assert_array_equal(state.health[layout.buildings(e)], alone[e][tick][1])
 
 
+def test_fields_computed_outside_the_batch_change_none_of_its_episodes(monkeypatch):
+    """A batch of one world reads its world's fields in place; fields the world computes for
+    someone else (the expert, an explanation) grow that array under it, and change nothing."""
+    monkeypatch.setattr(navigation, "EAGER_LIMIT", 4)
+    model = WorldModel(generate_world(18, EpisodeSeeds.from_seed(8).world), CONFIG)
+    alone = trajectory(Simulation(WorldModel(model.world, CONFIG), 8), 120)
+    layout = Layout([model])
+    state = environment.reset(layout, [8])
+    controller = MarketController()
+    first = None
+    for tick in range(120):
+        if tick == 5:
+            model.navigation.ensure(np.arange(3))
+            first = model.navigation.fields
+        if tick == 40:  # every field: the world's array grows while the batch reads the old one
+            model.navigation.ensure(np.arange(18))
+        state = step_all(layout, state, [(controller, np.array([0]))])
+        np.testing.assert_array_equal(state.positions[0], alone[tick][0])
+        np.testing.assert_array_equal(state.health, alone[tick][1])
+    assert model.navigation.fields is not first  # it did grow
+
+
 def test_navigation_fields_are_scipys_dijkstra_on_random_grids():
     rng = np.random.default_rng(0)
     for trial in range(20):
