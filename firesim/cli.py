@@ -162,10 +162,7 @@ def build_parser() -> argparse.ArgumentParser:
     iterate.add_argument("--teach", choices=("choice", "values"), default="choice",
                          help="what a label teaches: the planner's choice (default) or the values of every candidate "
                               "it weighed (cost-sensitive)")
-    iterate.add_argument("--workers", type=workers_option, help="worker processes (default: all cores)")
-    iterate.add_argument("--resume", action="store_true", help="continue an interrupted iteration in --out")
-    iterate.add_argument("--json", action="store_true", help="print the rounds as one JSON object on stdout")
-    iterate.add_argument("--quiet", action="store_true", help="no progress messages")
+    _long_run_options(iterate, "iteration", "the rounds as one JSON object")
     iterate.set_defaults(handler=command_iterate)
 
     curve = commands.add_parser("learning-curve", help="value and wins against the number of demonstrations",
@@ -175,10 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
     curve.add_argument("--out", type=output_folder, required=True, metavar="DIR", help="folder for the points")
     curve.add_argument("--trials", type=trials_option, default=100, help="paired trials per point (default 100)")
     curve.add_argument("--seed", type=seed_int, default=7, help="seed of the paired trials (default 7)")
-    curve.add_argument("--workers", type=workers_option, help="worker processes (default: all cores)")
-    curve.add_argument("--resume", action="store_true", help="continue an interrupted curve in --out")
-    curve.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    curve.add_argument("--quiet", action="store_true", help="no progress messages")
+    _long_run_options(curve, "curve", "one JSON object")
     curve.set_defaults(handler=command_learning_curve)
 
     card = commands.add_parser("policy", help="describe a policy file: its card",
@@ -228,6 +222,14 @@ def world_spec(args: argparse.Namespace):
 
 # ------------------------------------------------------------------ commands
 
+
+
+def _long_run_options(parser: argparse.ArgumentParser, run: str, printed: str) -> None:
+    """--workers, --resume, --json and --quiet of a long run that writes into --out."""
+    parser.add_argument("--workers", type=workers_option, help="worker processes (default: all cores)")
+    parser.add_argument("--resume", action="store_true", help=f"continue an interrupted {run} in --out")
+    parser.add_argument("--json", action="store_true", help=f"print {printed} on stdout")
+    parser.add_argument("--quiet", action="store_true", help="no progress messages")
 
 def command_run(args: argparse.Namespace) -> int:
     from contextlib import nullcontext
