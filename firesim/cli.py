@@ -220,16 +220,16 @@ def world_spec(args: argparse.Namespace):
     return args.world if args.world == "random" else load_world(args.world)
 
 
-# ------------------------------------------------------------------ commands
-
-
-
 def _long_run_options(parser: argparse.ArgumentParser, run: str, printed: str) -> None:
     """--workers, --resume, --json and --quiet of a long run that writes into --out."""
     parser.add_argument("--workers", type=workers_option, help="worker processes (default: all cores)")
     parser.add_argument("--resume", action="store_true", help=f"continue an interrupted {run} in --out")
     parser.add_argument("--json", action="store_true", help=f"print {printed} on stdout")
     parser.add_argument("--quiet", action="store_true", help="no progress messages")
+
+
+# ------------------------------------------------------------------ commands
+
 
 def command_run(args: argparse.Namespace) -> int:
     from contextlib import nullcontext
