@@ -62,6 +62,9 @@ def build_parser() -> argparse.ArgumentParser:
                               description="Record the expert's best response in COUNT games, with placement order.")
     expert.add_argument("--opponent", required=True, help=opponent_help)
     expert.add_argument("--count", type=count_option, default=16)
+    expert.add_argument("--games", choices=("covering", "random"), default="covering",
+                        help="covering: one game from each of COUNT levels of advantage, from all weak to all "
+                             "strong passages (default); random: independent games")
     expert.add_argument("--seed", type=seed_int, default=0)
     expert.add_argument("--out", type=yaml_out, required=True, metavar="DEMOS.yaml")
     expert.set_defaults(handler=command_demos_expert)
@@ -165,7 +168,7 @@ def command_demos_expert(args: argparse.Namespace) -> int:
     from strategy_game.demos import save_game_demos
     from strategy_game.experiments import expert_demonstrations
 
-    demos = expert_demonstrations(args.opponent, args.count, np.random.default_rng(args.seed))
+    demos = expert_demonstrations(args.opponent, args.count, np.random.default_rng(args.seed), games=args.games)
     save_game_demos(args.out, args.opponent, demos)
     print(f"{len(demos)} expert demonstrations against {args.opponent} written to {args.out}")
     return 0

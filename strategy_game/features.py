@@ -41,13 +41,23 @@ def task_features(advantages: np.ndarray, counts: np.ndarray, n_agents: int) -> 
         defense * tile[lowest, lowest], defense * tile[highest, highest],
         offense * tile[advantages, advantages], defense * tile[advantages, advantages],
         (counts + 1) / n_agents, (counts == 0).astype(float),
-        after.mean(axis=1) / n_agents, after.var(axis=1) / n_agents,
+        after.mean(axis=1) / n_agents, _variance(after, n_agents),
         (after > 0).mean(axis=1), after[:, :p].sum(axis=1) / placed, after[:, p:].sum(axis=1) / placed,
         defense * (counts + 1) / n_agents, defense * tile[advantages, advantages] * (counts + 1) / n_agents,
         offense * (counts + 1) / n_agents,
         np.ones(2 * p),
     ])
     return values.astype(float)
+
+
+
+def _variance(counts: np.ndarray, n_agents: int) -> np.ndarray:
+    """Each row's variance of whole counts over n_agents, (n·Σc² − (Σc)²) / (n²·n_agents), from
+    exact integer sums in one rounding: the same allocation in any order gives the same bits
+    (numpy's two-pass variance can differ by a rounding, enough to cross a tree's split)."""
+    n = counts.shape[1]
+    whole = counts.astype(np.int64)
+    return (n * (whole * whole).sum(axis=1) - whole.sum(axis=1) ** 2) / float(n * n * n_agents)
 
 
 def placement_order(offense: np.ndarray, defense: np.ndarray, advantages: np.ndarray) -> list[int]:

@@ -29,6 +29,22 @@ def draw_advantages(rng: np.random.Generator, games: int, params: GameParams = G
     return rng.random((games, params.passages))
 
 
+POOL_PER_GAME = 64  # random games in the pool per covering game
+
+
+def covering_advantages(rng: np.random.Generator, games: int, params: GameParams = GameParams()) -> np.ndarray:
+    """(games, passages) advantages that cover every level of the game: a pool of random games
+    sorted by mean advantage, split into `games` equal bins, one game drawn from each bin.
+
+    The lowest and highest bins are games where every passage is weak or every one strong; a
+    few random games often hold none, and a policy learned from them misses those games.
+    """
+    pool = draw_advantages(rng, games * POOL_PER_GAME, params)
+    by_level = np.argsort(pool.mean(axis=1), kind="stable")
+    chosen = np.arange(games) * POOL_PER_GAME + rng.integers(POOL_PER_GAME, size=games)
+    return pool[by_level[chosen]]
+
+
 def offense_chance(advantages: np.ndarray, params: GameParams = GameParams()) -> np.ndarray:
     return np.clip(advantages - params.defensive_bias, params.min_offense_chance, params.max_offense_chance)
 

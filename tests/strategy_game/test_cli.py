@@ -3,6 +3,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from strategy_game.cli import main
@@ -91,3 +92,14 @@ def test_help():
     with pytest.raises(SystemExit) as stop:
         main(["--help"])
     assert stop.value.code == 0
+
+
+def test_demonstration_games_cover_every_level_by_default_or_are_drawn_at_random(tmp_path):
+    from strategy_game.rules import covering_advantages, draw_advantages
+
+    for games, draw in (("covering", covering_advantages), ("random", draw_advantages)):
+        out = tmp_path / f"{games}.yaml"
+        argv = ["demos", "expert", "--opponent", "sneaky", "--count", "6", "--seed", "3", "--out", str(out)]
+        assert main(argv + ([] if games == "covering" else ["--games", games])) == 0
+        shown = np.array([d.advantages for d in load_game_demos(out)[1]])
+        assert np.allclose(shown, draw(np.random.default_rng(3), 6), atol=1e-6)

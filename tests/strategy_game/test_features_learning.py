@@ -1,6 +1,8 @@
 """The game's task features, placement order, the learned market and the tuned family."""
 
 import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from strategy_game.demos import GameDemonstration
 from strategy_game.expert import BestResponse
@@ -69,3 +71,19 @@ def test_tuning_leaves_out_the_opponent_under_test_and_picks_the_best_member():
     assert (best.defenders, best.defend, best.attack) == (1, "lowest", "highest")
     without_sneaky, other_score = tune(exclude="sneaky", games=100)
     assert (without_sneaky.defenders, without_sneaky.attack) == (0, "highest") and other_score != score
+
+
+@given(st.lists(st.integers(0, 8), min_size=6, max_size=6), st.permutations(range(6)))
+@settings(max_examples=100, deadline=None)
+def test_the_spread_of_agents_is_the_exact_variance_whatever_their_order(counts, order):
+    from fractions import Fraction
+
+    column = FEATURE_NAMES.index("variance_per_task")
+    advantages = np.array([0.2, 0.5, 0.9])
+    values = task_features(advantages, np.array(counts), 8)[:, column]
+    shuffled = task_features(advantages, np.array(counts)[list(order)], 8)[:, column]
+    for k in range(6):
+        after = [c + (i == k) for i, c in enumerate(counts)]
+        exact = Fraction(6 * sum(c * c for c in after) - sum(after) ** 2, 36 * 8)
+        assert values[k] == float(exact)
+    assert sorted(values.tolist()) == sorted(shuffled.tolist())

@@ -7,8 +7,10 @@ from plumbing.inputs import InputError
 from strategy_game.expert import BestResponse
 from strategy_game.opponents import Blitz, Sneaky, checked_allocation, resolve_opponent
 from strategy_game.rules import (
+    POOL_PER_GAME,
     GameParams,
     allocations,
+    covering_advantages,
     draw_advantages,
     expected_survivors_table,
     offense_chance,
@@ -144,3 +146,23 @@ def test_the_recorded_game_counts_the_score_the_rules_resolved(tmp_path):
     ours, theirs = (np.array([2, 2, 0]), np.array([0, 0, 4])), (np.array([0, 0, 8]), np.array([0, 0, 0]))
     outcome = play_one(ours, theirs, a, np.random.default_rng(5))
     assert record_game(tmp_path / "g.rrd", a, ours, theirs, outcome, ("us", "them")) == outcome.score
+
+
+@given(st.integers(1, 40), st.integers(0, 2**31))
+@settings(max_examples=40, deadline=None)
+def test_covering_games_take_one_game_from_each_level_of_advantage(games, seed):
+    chosen = covering_advantages(np.random.default_rng(seed), games)
+    pool = draw_advantages(np.random.default_rng(seed), games * POOL_PER_GAME)  # the same stream's pool
+    rank = np.argsort(np.argsort(pool.mean(axis=1), kind="stable"), kind="stable")
+    rows = [int(np.flatnonzero((pool == game).all(axis=1))[0]) for game in chosen]
+    assert chosen.shape == (games, 3) and [rank[r] // POOL_PER_GAME for r in rows] == list(range(games))
+    assert np.array_equal(chosen, covering_advantages(np.random.default_rng(seed), games))
+
+
+def test_sixteen_covering_games_hold_the_extreme_levels_that_random_ones_often_miss():
+    def reach(advantages):  # a game of all weak passages, and one of all strong ones?
+        level = advantages.mean(axis=1)
+        return level.min() < 0.3 and level.max() > 0.7
+
+    assert all(reach(covering_advantages(np.random.default_rng(s), 16)) for s in range(50))
+    assert sum(not reach(draw_advantages(np.random.default_rng(s), 16)) for s in range(50)) >= 5
