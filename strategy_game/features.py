@@ -50,7 +50,6 @@ def task_features(advantages: np.ndarray, counts: np.ndarray, n_agents: int) -> 
     return values.astype(float)
 
 
-
 def _variance(counts: np.ndarray, n_agents: int) -> np.ndarray:
     """Each row's variance of whole counts over n_agents, (n·Σc² − (Σc)²) / (n²·n_agents), from
     exact integer sums in one rounding: the same allocation in any order gives the same bits
