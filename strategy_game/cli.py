@@ -18,6 +18,7 @@ from plumbing.commands import (
     run_command,
 )
 from plumbing.inputs import strict_json
+from strategy_game.rules import DEMONSTRATION_GAMES
 
 PROG = "strategy-game"
 seed_int = int_option(0, 2**63 - 1)
@@ -62,7 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
                               description="Record the expert's best response in COUNT games, with placement order.")
     expert.add_argument("--opponent", required=True, help=opponent_help)
     expert.add_argument("--count", type=count_option, default=16)
-    expert.add_argument("--games", choices=("covering", "random"), default="covering",
+    expert.add_argument("--games", choices=tuple(DEMONSTRATION_GAMES), default="covering",
                         help="covering: one game from each of COUNT levels of advantage, from all weak to all "
                              "strong passages (default); random: independent games")
     expert.add_argument("--seed", type=seed_int, default=0)

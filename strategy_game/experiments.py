@@ -16,9 +16,7 @@ from strategy_game.features import FEATURE_NAMES, market_placements, placement_o
 from strategy_game.learning import LearnedPlayer, train
 from strategy_game.opponents import resolve_opponent
 from strategy_game.recording import record_game
-from strategy_game.rules import GameParams, covering_advantages, draw_advantages, play_one
-
-GAME_CHOICES = {"covering": covering_advantages, "random": draw_advantages}  # how demonstration games are drawn
+from strategy_game.rules import DEMONSTRATION_GAMES, GameParams, draw_advantages, play_one
 
 
 def expert_demonstrations(opponent_name: str, count: int, rng: np.random.Generator,
@@ -27,7 +25,7 @@ def expert_demonstrations(opponent_name: str, count: int, rng: np.random.Generat
     (`covering`, `rules.covering_advantages`) or independently (`random`)."""
     expert = ExpertPlayer(resolve_opponent(opponent_name), params)
     demos = []
-    for advantages in GAME_CHOICES[games](rng, count, params):
+    for advantages in DEMONSTRATION_GAMES[games](rng, count, params):
         offense, defense = expert.allocate(advantages, params.n_agents)
         demos.append(GameDemonstration(advantages, offense, defense, placement_order(offense, defense, advantages)))
     return demos

@@ -45,6 +45,9 @@ def covering_advantages(rng: np.random.Generator, games: int, params: GameParams
     return pool[by_level[chosen]]
 
 
+DEMONSTRATION_GAMES = {"covering": covering_advantages, "random": draw_advantages}  # how `demos expert` draws games
+
+
 def offense_chance(advantages: np.ndarray, params: GameParams = GameParams()) -> np.ndarray:
     return np.clip(advantages - params.defensive_bias, params.min_offense_chance, params.max_offense_chance)
 
