@@ -36,8 +36,9 @@ def covering_advantages(rng: np.random.Generator, games: int, params: GameParams
     """(games, passages) advantages that cover every level of the game: a pool of random games
     sorted by mean advantage, split into `games` equal bins, one game drawn from each bin.
 
-    The lowest and highest bins are games where every passage is weak or every one strong; a
-    few random games often hold none, and a policy learned from them misses those games.
+    The lowest and highest bins hold the games whose passages are weakest and strongest on the
+    whole (mean advantage below about 0.25, above about 0.75); a few random games often hold
+    none, and a policy learned from them misses those games.
     """
     pool = draw_advantages(rng, games * POOL_PER_GAME, params)
     by_level = np.argsort(pool.mean(axis=1), kind="stable")
