@@ -50,8 +50,14 @@ class IterationSettings:
     evaluation_trials: int = 100  # paired trials of each round's policy against the default
     planner_trials: int = 4  # of those, the ones its planner also plays (a planned episode takes ~40 s)
     iterations: int = 500  # of MMP for round 0
-    refine_iterations: int = 100  # of MMP for round k, from round k-1's weights (DAgger updates the policy)
-    refine_step: float = 2.0  # seconds of bias per unit of feature and step
+    refine_iterations: int = 1000  # of MMP for round k, from round k-1's weights (DAgger updates the policy)
+    refine_step: float = 20.0  # seconds of bias per unit of feature and step
+    # The planner leaves fires for intact buildings, which the market does only when the fire
+    # weight nearly cancels fire_reward (about -960 s). At lambda = 0.001 the regulariser pulls
+    # at such a weight with ~1 s per step, as hard as all the labels push, and held it at -20..-60
+    # (round 3: 0.649 against round 0's 0.660); unregularised, the rounds find -956..-963
+    # (0.652, 0.681, 0.671). The margin and the tail average keep the weights finite.
+    refine_regularization: float = 0.0
     teach: str = "choice"  # what a label teaches: the planner's choice, or "values" of all its candidates
     regret_unit: float = 5.0  # with "values": m² a candidate loses that count one unit of MMP's loss (10 s)
     planner: PlannerSettings = field(default_factory=PlannerSettings)  # also what `planner:FILE` plays
@@ -192,11 +198,7 @@ class Iteration:
             for j in range(1, k + 1):
                 rows = read_rows(self.out / f"round_{j}" / "labels" / "trials.jsonl")
                 examples += candidate_examples(rows, pricer, settings.regret_unit)
-        mmp = dict(TRAINING, iterations=settings.refine_iterations, step_size=settings.refine_step)
-        planner = MaxMarginPlanner(**mmp, initial_weights=previous.weights).fit(examples)
-        training = dict(mmp, examples=len(examples), teach=settings.teach, round=k,
-                        train_agreement=round(planner.train_agreement_, 4))
-        LinearPolicy("firesim", FEATURE_NAMES, planner.weights_, training).save(policy)
+        refine_policy(previous, examples, settings, k).save(policy)
 
     def _demonstrations(self, k: int, folder: Path) -> int:
         """Label round k's states (k >= 1) and write every round's labels so far; the count
@@ -246,6 +248,18 @@ class Iteration:
             row.update(mean_expert=planned["mean_policy"], planner_trials=settings.planner_trials,
                        mean_policy_on_planner_trials=float(np.mean(same)))
         return row
+
+
+def refine_policy(previous: LinearPolicy, examples: list, settings: IterationSettings,
+                  round_index: int) -> LinearPolicy:
+    """Round k's policy: MMP on the examples from round k-1's weights, with the refinement's
+    own step, budget and (no) regularisation (`IterationSettings`)."""
+    mmp = dict(TRAINING, regularization=settings.refine_regularization, iterations=settings.refine_iterations,
+               step_size=settings.refine_step)
+    planner = MaxMarginPlanner(**mmp, initial_weights=previous.weights).fit(examples)
+    training = dict(mmp, examples=len(examples), teach=settings.teach, round=round_index,
+                    train_agreement=round(planner.train_agreement_, 4))
+    return LinearPolicy("firesim", FEATURE_NAMES, planner.weights_, training)
 
 
 def _read_rounds(path: Path) -> list[dict]:

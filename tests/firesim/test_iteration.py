@@ -9,8 +9,10 @@ import pytest
 
 from firesim import learning_curve as curve_module
 from firesim.cli import main
+from firesim.demos import Demonstration, ScenePricer, bundled_path, load_demos
+from firesim.features import FEATURE_NAMES
 from firesim.improvement import PlannerSettings, RolloutPlanner
-from firesim.iteration import Iteration, IterationSettings, LabelSpec, demonstrations_of, label_episodes
+from firesim.iteration import Iteration, IterationSettings, LabelSpec, demonstrations_of, label_episodes, refine_policy
 from firesim.learning import train_policy
 from firesim.simulation import SimConfig, make_simulation
 from learner.boosting import BoostedPolicy, load_policy
@@ -130,3 +132,22 @@ def test_labels_can_teach_the_values_of_every_candidate(tmp_path):
     rows = small_iteration(tmp_path, teach="values").run(1)
     policy = load_policy(tmp_path / "round_1" / "policy.yaml", "firesim")
     assert policy.training["teach"] == "values" and rows[1]["round"] == 1
+
+
+def test_a_refinement_follows_labels_that_leave_a_fire_for_an_intact_building(learned):
+    """The planner's firebreaks need a fire weight that nearly cancels fire_reward; the
+    refinement must be able to reach it (100 steps of 2 s at lambda 0.001 could not)."""
+    six = load_policy(learned, "firesim")
+    pricer = ScenePricer()
+    old = IterationSettings(refine_iterations=100, refine_step=2.0, refine_regularization=0.001)
+    for demo in load_demos(bundled_path()).demonstrations:
+        if len(demo.allocation) != 1:
+            continue
+        intact = np.flatnonzero(~demo.scene.burning & (demo.scene.health > 0))
+        label = pricer.example(Demonstration(demo.scene, np.array([intact[-1]]), name="firebreak"))
+        assert label.agreement(label.predict(six.weights)) == 0.0
+        refined = refine_policy(six, [label], IterationSettings(), 1)
+        assert label.agreement(label.predict(refined.weights)) == 1.0
+        assert refined.weights[FEATURE_NAMES.index("fire")] < -500
+        assert refined.training["regularization"] == 0.0 and refined.training["round"] == 1
+    assert label.agreement(label.predict(refine_policy(six, [label], old, 1).weights)) == 0.0
