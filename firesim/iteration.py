@@ -56,11 +56,14 @@ class IterationSettings:
     # weight nearly cancels fire_reward (about -960 s). At lambda = 0.001 the regulariser pulls
     # at such a weight with ~1 s per step, as hard as all the labels push, and held it at -20..-60
     # (round 3: 0.649 against round 0's 0.660); unregularised, the rounds find -956..-963
-    # (0.652, 0.681, 0.671). The margin and the tail average keep the weights finite.
+    # (0.652, 0.681, 0.671 with 32 futures). The margin and the tail average keep the weights finite.
     refine_regularization: float = 0.0
     teach: str = "choice"  # what a label teaches: the planner's choice, or "values" of all its candidates
     regret_unit: float = 5.0  # with "values": m² a candidate loses that count one unit of MMP's loss (10 s)
-    planner: PlannerSettings = field(default_factory=PlannerSettings)  # also what `planner:FILE` plays
+    # The teacher: the planner with 64 futures a candidate, twice `planner:FILE`'s 32. Its labels
+    # are noisy (two 32-future estimates of a state agree on 29 of 54 choices); with 64 the
+    # rounds keep 0.678, 0.681, 0.679 (32: 0.652, 0.681, 0.671) for twice the labelling time.
+    planner: PlannerSettings = field(default_factory=lambda: PlannerSettings(samples=64))
 
 
 @dataclass(frozen=True)
