@@ -150,4 +150,4 @@ def test_a_refinement_follows_labels_that_leave_a_fire_for_an_intact_building(le
         assert label.agreement(label.predict(refined.weights)) == 1.0
         assert refined.weights[FEATURE_NAMES.index("fire")] < -500
         assert refined.training["regularization"] == 0.0 and refined.training["round"] == 1
-    assert label.agreement(label.predict(refine_policy(six, [label], old, 1).weights)) == 0.0
+        assert label.agreement(label.predict(refine_policy(six, [label], old, 1).weights)) == 0.0
