@@ -12,7 +12,8 @@ planner on the first of them.
 
 DIR/round_k/ holds policy.yaml, demos.yaml (the labels so far), labels/ (the labelled
 episodes, resumable) and the comparisons evaluation/ and planner/; DIR/rounds.jsonl has a row
-per finished round.
+per finished round (with, from round 1, `vs_round_0`: its paired gain over round 0 on the same
+trials), and DIR/rounds.png draws them.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from firesim.features import FEATURE_NAMES
 from firesim.improvement import PlannerSettings, RolloutPlanner
 from firesim.learning import TRAINING, demonstration_examples, train_policy
 from firesim.named_policies import PLANNER, resolve_policy
+from firesim.rounds_picture import draw_rounds, gain_over_first
 from firesim.simulation import make_simulation
 from firesim.world import generate_world
 from learner import LinearPolicy
@@ -180,7 +182,14 @@ class Iteration:
                      f"{row['mean_expert'] if row['mean_expert'] is None else round(row['mean_expert'], 3)}, "
                      f"default {row['mean_default']:.3f}, {row['demonstrations']} demonstrations, "
                      f"{row['seconds']:.0f} s")
+            draw_rounds(self.rows, {r["round"]: self._learned_values(r["round"]) for r in self.rows},
+                        self.evaluation_seed, self.out / "rounds.png")
         return sorted(self.rows, key=lambda r: r["round"])
+
+    def _learned_values(self, k: int) -> np.ndarray:
+        """Round k's policy's values on the evaluation trials, in trial order."""
+        rows = read_rows(self.out / f"round_{k}" / "evaluation" / "trials.jsonl")
+        return np.array([r["policy"] for r in sorted(rows, key=lambda r: r["trial"])])
 
     def _train(self, k: int, folder: Path, policy: Path) -> None:
         """Round 0 from the six scenes. Round k: the scenes and every round's labels so far,
@@ -241,6 +250,7 @@ class Iteration:
                "mean_default": learned["mean_baseline"], "wins_vs_default": learned["wins"],
                "p_vs_default": learned["p_value"], "mean_expert": None, "planner_trials": 0}
         if k >= 1:
+            row["vs_round_0"] = gain_over_first(self._learned_values(0), self._learned_values(k), self.evaluation_seed)
             base = (self.out / f"round_{k - 1}" / "policy.yaml").resolve()
             self.say(f"round {k}: its planner on the first {settings.planner_trials} of those trials")
             planned = compare(FireTrialSpec(PLANNER + str(base), "default", planner=settings.planner),

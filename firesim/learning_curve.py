@@ -20,6 +20,7 @@ from firesim.expert_demos import expert_demonstrations
 from firesim.learning import train_policy
 from firesim.simulation import SimConfig
 from learner.evaluation import read_rows
+from learner.statistics import mean_interval
 from plumbing.inputs import InputError, atomic_write_text, strict_json
 
 POINTS = ((1, "scenes"), (2, "scenes"), (3, "scenes"), (6, "scenes"), (12, "expert"), (24, "expert"), (48, "expert"))
@@ -52,20 +53,13 @@ def learning_curve(out: Path, trials: int = 100, seed: int = 7, expert_seed: int
         values = np.array([r["policy"] for r in read_rows(folder / "compare" / "trials.jsonl")])
         points.append({"demonstrations": count, "source": source, "wins": summary["wins"],
                        "losses": summary["losses"], "mean_policy": summary["mean_policy"],
-                       "mean_default": summary["mean_baseline"], "ci95": _interval(values, seed),
+                       "mean_default": summary["mean_baseline"], "ci95": mean_interval(values, seed),
                        "difference_ci95": summary["difference_ci95"], "p_value": summary["p_value"],
                        "policy": str(policy)})
     result = {"trials": trials, "seed": seed, "points": points, "picture": str(out / "learning_curve.png")}
     draw(points, trials, out / "learning_curve.png")
     atomic_write_text(out / "learning_curve.json", strict_json(result, indent=1))
     return result
-
-
-def _interval(values: np.ndarray, seed: int, resamples: int = 10_000) -> list[float]:
-    """Bootstrap 95% interval of the mean."""
-    rng = np.random.default_rng(seed)
-    means = values[rng.integers(0, len(values), size=(resamples, len(values)))].mean(axis=1)
-    return [float(v) for v in np.quantile(means, [0.025, 0.975])]
 
 
 def draw(points: list[dict], trials: int, path: Path) -> None:

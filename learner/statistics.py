@@ -17,6 +17,14 @@ def paired_test(policy: np.ndarray, baseline: np.ndarray) -> dict:
             "ties": len(difference) - wins - losses, "p_value": p_wilcoxon}
 
 
+def mean_interval(values: np.ndarray, seed: int, resamples: int = 10_000) -> list[float]:
+    """Bootstrap 95% interval of the mean of `values` (the seed drives the resampling only)."""
+    values = np.asarray(values, float)
+    rng = np.random.default_rng(seed)
+    means = values[rng.integers(0, len(values), size=(resamples, len(values)))].mean(axis=1)
+    return [float(v) for v in np.quantile(means, [0.025, 0.975])]
+
+
 def paired_summary(policy: np.ndarray, baseline: np.ndarray, rng: np.random.Generator,
                    resamples: int = 10_000) -> dict:
     """Compare paired scores (higher is better); `rng` drives the bootstrap only."""

@@ -84,6 +84,11 @@ def test_iteration_writes_every_round_and_resumes_without_redoing_them(tmp_path)
     assert rows[1]["demonstrations"] > rows[0]["demonstrations"] == 6
     for name in ("policy.yaml", "demos.yaml"):
         assert (tmp_path / "round_1" / name).exists()
+    gain = rows[1]["vs_round_0"]  # paired on the same trials, so the gain is the difference of the means
+    assert gain["mean_difference"] == pytest.approx(rows[1]["mean_policy"] - rows[0]["mean_policy"])
+    assert gain["difference_ci95"][0] <= gain["mean_difference"] <= gain["difference_ci95"][1]
+    assert "vs_round_0" not in rows[0]
+    assert (tmp_path / "rounds.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     written = (tmp_path / "rounds.jsonl").read_text()
     with pytest.raises(InputError, match="--resume"):
         small_iteration(tmp_path)
