@@ -448,7 +448,7 @@ def _messages(args: argparse.Namespace):
 
 
 def command_iterate(args: argparse.Namespace) -> int:
-    from firesim.iteration import Iteration, IterationSettings
+    from firesim.iteration import Iteration, IterationSettings, rounds_table
 
     settings = IterationSettings(teach=args.teach)
     rows = Iteration(args.out, args.seed, settings, workers=args.workers, resume=args.resume,
@@ -456,12 +456,9 @@ def command_iterate(args: argparse.Namespace) -> int:
     if args.json:
         print(strict_json({"rounds": rows, "out": str(args.out)}))
         return 0
-    print(f"{'round':>5} {'demos':>6} {'learned':>8} {'planner':>8} {'default':>8} {'wins':>5} {'seconds':>8}")
-    for row in rows:
-        planner = "-" if row["mean_expert"] is None else f"{row['mean_expert']:.3f}"
-        print(f"{row['round']:>5} {row['demonstrations']:>6} {row['mean_policy']:>8.3f} {planner:>8} "
-              f"{row['mean_default']:>8.3f} {row['wins_vs_default']:>5} {row['seconds']:>8.0f}")
-    print(f"policies and results in {args.out}/round_*/; rows in {args.out}/rounds.jsonl")
+    print(rounds_table(rows))
+    print(f"policies and results in {args.out}/round_*/; rows in {args.out}/rounds.jsonl, drawn in "
+          f"{args.out}/rounds.png")
     return 0
 
 

@@ -275,6 +275,19 @@ def refine_policy(previous: LinearPolicy, examples: list, settings: IterationSet
     return LinearPolicy("firesim", FEATURE_NAMES, planner.weights_, training)
 
 
+def rounds_table(rows: list[dict]) -> str:
+    """The rounds as a plain-text table (what `firesim iterate` prints)."""
+    lines = [f"{'round':>5} {'demos':>6} {'learned':>8} {'vs round 0':>16} {'planner':>8} {'default':>8} {'wins':>5} "
+             f"{'seconds':>8}"]
+    for row in sorted(rows, key=lambda r: r["round"]):
+        planner = "-" if row["mean_expert"] is None else f"{row['mean_expert']:.3f}"
+        gain = row.get("vs_round_0")
+        versus = "-" if gain is None else f"{100 * gain['mean_difference']:+.1f} (p {gain['p_value']:.2g})"
+        lines.append(f"{row['round']:>5} {row['demonstrations']:>6} {row['mean_policy']:>8.3f} {versus:>16} "
+                     f"{planner:>8} {row['mean_default']:>8.3f} {row['wins_vs_default']:>5} {row['seconds']:>8.0f}")
+    return "\n".join(lines)
+
+
 def _read_rounds(path: Path) -> list[dict]:
     """The finished rounds (a last line torn by an interruption is dropped; another bad line is an error)."""
     if not path.exists():

@@ -12,7 +12,15 @@ from firesim.cli import main
 from firesim.demos import Demonstration, ScenePricer, bundled_path, load_demos
 from firesim.features import FEATURE_NAMES
 from firesim.improvement import PlannerSettings, RolloutPlanner
-from firesim.iteration import Iteration, IterationSettings, LabelSpec, demonstrations_of, label_episodes, refine_policy
+from firesim.iteration import (
+    Iteration,
+    IterationSettings,
+    LabelSpec,
+    demonstrations_of,
+    label_episodes,
+    refine_policy,
+    rounds_table,
+)
 from firesim.learning import train_policy
 from firesim.simulation import SimConfig, make_simulation
 from learner.boosting import BoostedPolicy, load_policy
@@ -89,6 +97,9 @@ def test_iteration_writes_every_round_and_resumes_without_redoing_them(tmp_path)
     assert gain["difference_ci95"][0] <= gain["mean_difference"] <= gain["difference_ci95"][1]
     assert "vs_round_0" not in rows[0]
     assert (tmp_path / "rounds.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    table = rounds_table(rows).splitlines()
+    assert "vs round 0" in table[0] and table[1].split()[:2] == ["0", "6"]
+    assert f"{100 * gain['mean_difference']:+.1f} (p {gain['p_value']:.2g})" in table[2]
     written = (tmp_path / "rounds.jsonl").read_text()
     with pytest.raises(InputError, match="--resume"):
         small_iteration(tmp_path)
