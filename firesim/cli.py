@@ -155,7 +155,9 @@ def build_parser() -> argparse.ArgumentParser:
                                   description="Round 0 learns from the six bundled scenes; round k labels states "
                                               "that round k-1's policy visits with a rollout planner on round k-1's "
                                               "market, aggregates the labels and trains again. Each round is "
-                                              "measured on the same paired trials against the default.")
+                                              "measured on the same paired trials against the default and round 0 "
+                                              "(DIR/rounds.jsonl, drawn in DIR/rounds.png); about 10 minutes for "
+                                              "three rounds on two cores.")
     iterate.add_argument("--rounds", type=rounds_option, required=True, help="rounds after round 0 (1-20)")
     iterate.add_argument("--out", type=output_folder, required=True, metavar="DIR", help="folder for the rounds")
     iterate.add_argument("--seed", type=seed_int, default=0, help="seed of the labelled episodes and trials")
