@@ -8,7 +8,6 @@ per point, resumable), and carries the bootstrap 95% interval of its mean value.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from pathlib import Path
 
@@ -22,6 +21,7 @@ from firesim.simulation import SimConfig
 from learner.evaluation import read_rows
 from learner.statistics import mean_interval
 from plumbing.inputs import InputError, atomic_write_text, strict_json
+from plumbing.plots import save_figure
 
 POINTS = ((1, "scenes"), (2, "scenes"), (3, "scenes"), (6, "scenes"), (12, "expert"), (24, "expert"), (48, "expert"))
 
@@ -90,10 +90,7 @@ def draw(points: list[dict], trials: int, path: Path) -> None:
     value_axis.legend(fontsize=8)
     figure.suptitle(f"learning curve: {trials} paired trials per point, the same trials for every point")
     figure.tight_layout()
-    tmp = path.with_suffix(".tmp.png")  # written whole or not at all
-    figure.savefig(tmp, dpi=110)
-    plt.close(figure)
-    os.replace(tmp, path)
+    save_figure(figure, path)
 
 
 __all__ = ["POINTS", "learning_curve"]

@@ -3,12 +3,12 @@ over round 0 on the same evaluation trials, so a reader sees at a glance whether
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 
 from learner.statistics import mean_interval, paired_summary
+from plumbing.plots import save_figure
 
 
 def gain_over_first(first: np.ndarray, values: np.ndarray, seed: int) -> dict:
@@ -66,10 +66,7 @@ def draw_rounds(rows: list[dict], learned: dict[int, np.ndarray], seed: int, pat
     trials = len(learned[rounds[0]])
     figure.suptitle(f"expert iteration: every round on the same {trials} paired trials")
     figure.tight_layout()
-    tmp = path.with_suffix(".tmp.png")  # written whole or not at all
-    figure.savefig(tmp, dpi=110)
-    plt.close(figure)
-    os.replace(tmp, path)
+    save_figure(figure, path)
 
 
 __all__ = ["draw_rounds", "gain_over_first"]

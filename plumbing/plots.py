@@ -8,6 +8,16 @@ from pathlib import Path
 import numpy as np
 
 
+def save_figure(figure, path: Path, dpi: int = 110) -> None:
+    """Write a matplotlib figure to a PNG whole or not at all (a temporary file, then a rename), and close it."""
+    import matplotlib.pyplot as plt
+
+    tmp = path.with_suffix(".tmp.png")
+    figure.savefig(tmp, dpi=dpi)
+    plt.close(figure)
+    os.replace(tmp, path)
+
+
 def write_histogram(path: Path, policy: np.ndarray, baseline: np.ndarray, policy_name: str, baseline_name: str,
                     xlabel: str, title: str) -> None:
     """The two distributions of scores, as the paper's Figure 5 (matplotlib, no display)."""
@@ -29,7 +39,4 @@ def write_histogram(path: Path, policy: np.ndarray, baseline: np.ndarray, policy
     ax.set_title(title, fontsize=10)
     ax.legend()
     fig.tight_layout()
-    tmp = path.with_suffix(".tmp.png")
-    fig.savefig(tmp)
-    plt.close(fig)
-    os.replace(tmp, path)
+    save_figure(fig, path, dpi=120)
