@@ -481,12 +481,11 @@ def command_learning_curve(args: argparse.Namespace) -> int:
 
 
 def command_policy(args: argparse.Namespace) -> int:
-    from firesim.features import FEATURE_NAMES
+    from firesim.named_policies import load_firesim_policy
     from firesim.policy_card import card, card_text, draw_card
-    from learner.boosting import load_policy
 
     refuse_overwriting_inputs({"--png": args.png}, {"POLICY.yaml": [Path(args.policy_file)]})
-    info = card(load_policy(args.policy_file, domain="firesim", known_features=FEATURE_NAMES))
+    info = card(load_firesim_policy(args.policy_file))
     if args.png:
         draw_card(info, args.png)
     if args.json:

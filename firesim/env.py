@@ -31,6 +31,7 @@ from firesim.features import FEATURE_NAMES, TaskFeatures
 from firesim.market_control import award, linear_weights
 from firesim.observation import BURNING, HEALTH, TRAVEL, Observer, building_table, observation_bounds
 from firesim.simulation import Simulation
+from firesim.spacing import WAITING_APART, space_awards
 from firesim.vector_env import FireVectorEnv
 from market import UNASSIGNED
 
@@ -191,6 +192,7 @@ class MarketPolicy:
         self.name = getattr(self.policy, "name", type(self.policy).__name__)
         self.expert = isinstance(self.policy, Expert)
         self._weights = None if self.expert else linear_weights(self.policy)
+        self._spacing = float(getattr(self.policy, "interactions", {}).get(WAITING_APART, 0.0))
         self._experts: dict[int, tuple[int, Expert]] = {}
         self._fire_reward = env.settings.config.fire_reward
 
@@ -203,19 +205,20 @@ class MarketPolicy:
             if self.expert:
                 targets = self._expert_targets(env.simulation.layout, env.simulation.state, 0, env.episode)
             else:
-                targets = self.targets(np.stack([observations[a] for a in agents]))
+                targets = self.targets(np.stack([observations[a] for a in agents]), env.simulation.world)
             return {a: int(env.hold if t == UNASSIGNED else t) for a, t in zip(agents, targets, strict=True)}
         observations = np.asarray(observations)
         if self.expert:
             targets = np.stack([self._expert_targets(env.layout, env.state, e, env.episode_ids[e])
                                 for e in range(len(observations))])
         else:
-            targets = np.stack([self.targets(o) for o in observations])
+            targets = np.stack([self.targets(o, env.layout.model(e).world) for e, o in enumerate(observations)])
         return np.where(targets == UNASSIGNED, env.hold, targets)
 
-    def targets(self, observation: np.ndarray) -> np.ndarray:
+    def targets(self, observation: np.ndarray, world=None) -> np.ndarray:
         """(agents,) target building of each responder (-1: none) from one episode's (agents, size)
-        observations: profit = reward - travel time + bias, auctioned, as in the market."""
+        observations: profit = reward - travel time + bias, auctioned, as in the market (with the
+        policy's waiting_apart interaction while nothing burns, which needs the episode's world)."""
         n_agents = observation.shape[0]
         table = building_table(observation, self.env.n_buildings)
         tasks = np.flatnonzero(table[0, :, HEALTH] > 0.0)
@@ -231,6 +234,11 @@ class MarketPolicy:
         won = np.empty(n_agents, dtype=np.int64)
         weights = self._weights if self._weights is not None else np.empty(0)
         award(times, features, burning, weights, self._weights is not None, bias, self._fire_reward, won)
+        if self._spacing and not burning.any() and tasks.size:
+            if world is None:
+                raise ValueError(f"policy {self.name!r} spaces its awards (waiting_apart): give targets() the world")
+            centroids = np.array([world.buildings[int(b)].centroid for b in tasks], dtype=float)
+            space_awards(bias[None, :] - times, centroids, self._spacing, won)
         return np.where(won >= 0, tasks[np.maximum(won, 0)], UNASSIGNED)
 
     def _expert_targets(self, layout, state, episode: int, episode_id: int) -> np.ndarray:

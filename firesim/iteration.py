@@ -35,10 +35,11 @@ from firesim.learning import TRAINING, demonstration_examples, train_policy
 from firesim.named_policies import PLANNER, resolve_policy
 from firesim.rounds_picture import draw_rounds, gain_over_first
 from firesim.simulation import make_simulation
+from firesim.spacing import INTERACTIONS, WAITING_APART, coverage_allocation, spacing_kernel
 from firesim.world import generate_world
 from learner import LinearPolicy
 from learner.evaluation import TrialLog, TrialRunner, file_digest, read_rows, trial_seeds
-from learner.examples import CandidateExample
+from learner.examples import CandidateExample, InteractingExample
 from learner.mmp import MaxMarginPlanner
 from market import UNASSIGNED
 from plumbing.inputs import InputError, atomic_write_text, strict_json
@@ -61,6 +62,13 @@ class IterationSettings:
     # (0.652, 0.681, 0.671 with 32 futures). The margin and the tail average keep the weights finite.
     refine_regularization: float = 0.0
     teach: str = "choice"  # what a label teaches: the planner's choice, or "values" of all its candidates
+    # Idle states (nothing burns) are labelled by the coverage teacher (`firesim.spacing`): the
+    # planner never weighs them, and where responders wait between fires is the consistent gain.
+    idle_labels_per_episode: int = 4
+    # With teach="choice", a round moves only these weights (and the waiting_apart interaction),
+    # the others held at round 0's: refining all nine, the labels' noise went into the rest and
+    # round 3 moved by three points with which episodes were labelled (docs/expert_iteration.md).
+    refine_features: tuple[str, ...] = ("fire",)
     regret_unit: float = 5.0  # with "values": m² a candidate loses that count one unit of MMP's loss (10 s)
     # The teacher: the planner with 64 futures a candidate, twice `planner:FILE`'s 32. Its labels
     # are noisy (two 32-future estimates of a state agree on 29 of 54 choices); with 64 the
@@ -75,28 +83,36 @@ class LabelSpec:
     labels_per_episode: int
     label_every: int
     ticks: int = 500
+    idle_labels_per_episode: int = 0
 
 
 def label_episodes(indices: list[int], seeds: list[int], spec: LabelSpec) -> list[dict]:
     """Trial function: play each seed's episode with the policy and label states on the way
     with the planner's allocation (a row per episode, JSON)."""
     rows = []
+    pricer = ScenePricer()
     for index, seed in zip(indices, seeds, strict=True):
         policy = resolve_policy(spec.policy)
         planner = RolloutPlanner(policy, spec.planner)
         sim = make_simulation(seed, replace(SimConfig(), ticks=spec.ticks), policy=policy)
-        labels = []
+        labels, busy, idle = [], 0, 0
         for _ in range(spec.ticks):
             due = sim.tick % spec.label_every == spec.label_every // 2
-            if due and sim.burning.any() and len(labels) < spec.labels_per_episode:
+            state = {"tick": sim.tick, "health": sim.health.tolist(), "burning": sim.burning.astype(int).tolist(),
+                     "agents": sim.positions.tolist()}
+            if due and sim.burning.any() and busy < spec.labels_per_episode:
+                busy += 1
                 allocation = planner.plan(sim.layout, sim.state, 0)
-                labels.append({"tick": sim.tick, "health": sim.health.tolist(),
-                               "burning": sim.burning.astype(int).tolist(), "agents": sim.positions.tolist(),
-                               "allocation": allocation.tolist(),
-                               "deviates": int(not np.array_equal(allocation, planner.last_base)),
-                               "candidates": [] if planner.last_candidates is None else
-                               planner.last_candidates.tolist(),
-                               "values": [] if planner.last_values is None else planner.last_values.tolist()})
+                labels.append(state | {"allocation": allocation.tolist(), "coverage": 0,
+                                       "deviates": int(not np.array_equal(allocation, planner.last_base)),
+                                       "candidates": [] if planner.last_candidates is None else
+                                       planner.last_candidates.tolist(),
+                                       "values": [] if planner.last_values is None else planner.last_values.tolist()})
+            elif due and not sim.burning.any() and idle < spec.idle_labels_per_episode:
+                idle += 1
+                market = pricer.price(Scene.of(sim))
+                labels.append(state | {"allocation": coverage_allocation(sim.world, sim.health, market).tolist(),
+                                       "coverage": 1})  # the coverage teacher's
             sim.step()
         rows.append({"trial": index, "seed": seed, "labels": labels})
     return rows
@@ -109,7 +125,7 @@ def candidate_examples(rows: list[dict], pricer: ScenePricer, regret_unit: float
     for row in sorted(rows, key=lambda r: r["trial"]):
         world = generate_world(18, EpisodeSeeds.from_seed(row["seed"]).world)
         for label in row["labels"]:
-            if len(label["candidates"]) < 2:
+            if len(label.get("candidates", [])) < 2:
                 continue
             scene = Scene(world, np.array(label["health"]), np.array(label["burning"], dtype=bool),
                           np.array(label["agents"]))
@@ -135,8 +151,10 @@ def demonstrations_of(rows: list[dict], round_index: int) -> list[Demonstration]
             scene = Scene(world, np.array(label["health"]), np.array(label["burning"], dtype=bool),
                           np.array(label["agents"]))
             name = f"round{round_index}-trial{row['trial']}"
+            teacher = ("the coverage teacher's waiting places" if label.get("coverage") else
+                       "the rollout planner's allocation")
             demos.append(Demonstration(scene, allocation, name=f"{name}-t{label['tick']}", world_name=name,
-                                       note="the rollout planner's allocation on a state the last policy visited"))
+                                       note=f"{teacher} on a state the last policy visited"))
     return demos
 
 
@@ -151,7 +169,7 @@ class Iteration:
         if self.rounds_path.exists() and not resume:
             raise InputError(f"{out} already holds rounds.jsonl; use --resume to continue it or choose another folder")
         stored = out / "settings.json"
-        wanted = {"seed": seed, "settings": asdict(settings)}
+        wanted = json.loads(strict_json({"seed": seed, "settings": asdict(settings)}))  # as stored: tuples are lists
         if resume and stored.exists():
             if json.loads(stored.read_text()) != wanted:
                 raise InputError(f"{out} was started with other settings: resume it with those, or choose another "
@@ -194,22 +212,25 @@ class Iteration:
     def _train(self, k: int, folder: Path, policy: Path) -> None:
         """Round 0 from the six scenes. Round k: the scenes and every round's labels so far,
         refining round k-1's weights (from scratch, MMP finds other weights that fit the scenes
-        as well and play worse: 0.660 -> 0.637 in our runs). A label teaches the planner's
-        choice (`teach="choice"`) or, cost-sensitively as in AggreVaTe, every candidate it
-        weighed by what that one lost in its futures (`teach="values"`)."""
+        as well and play worse: 0.660 -> 0.637 in our runs). A label teaches its teacher's
+        choice (`teach="choice"`: the fire weight and the waiting_apart interaction move) or,
+        cost-sensitively as in AggreVaTe, every candidate the planner weighed by what that one
+        lost in its futures (`teach="values"`: all nine weights move)."""
         settings = self.settings
         if k == 0:
             train_policy([bundled_path()], settings.iterations).policy.save(policy)
             return
-        previous = LinearPolicy.load(self.out / f"round_{k - 1}" / "policy.yaml", "firesim", FEATURE_NAMES)
+        previous = LinearPolicy.load(self.out / f"round_{k - 1}" / "policy.yaml", "firesim", FEATURE_NAMES,
+                                     INTERACTIONS)
         if settings.teach == "choice":
-            examples = demonstration_examples([bundled_path(), folder / "demos.yaml"])
-        else:
-            pricer = ScenePricer()
-            examples = demonstration_examples([bundled_path()])
-            for j in range(1, k + 1):
-                rows = read_rows(self.out / f"round_{j}" / "labels" / "trials.jsonl")
-                examples += candidate_examples(rows, pricer, settings.regret_unit)
+            demos = [d for path in (bundled_path(), folder / "demos.yaml") for d in load_demos(path).demonstrations]
+            refine_free_weights(previous, demos, settings, k).save(policy)
+            return
+        pricer = ScenePricer()
+        examples = demonstration_examples([bundled_path()])
+        for j in range(1, k + 1):
+            rows = read_rows(self.out / f"round_{j}" / "labels" / "trials.jsonl")
+            examples += candidate_examples(rows, pricer, settings.regret_unit)
         refine_policy(previous, examples, settings, k).save(policy)
 
     def _demonstrations(self, k: int, folder: Path) -> int:
@@ -220,7 +241,7 @@ class Iteration:
             return scenes
         previous = self.out / f"round_{k - 1}" / "policy.yaml"
         spec = LabelSpec(str(previous.resolve()), self.settings.planner, self.settings.labels_per_episode,
-                         self.settings.label_every)
+                         self.settings.label_every, idle_labels_per_episode=self.settings.idle_labels_per_episode)
         seeds = trial_seeds(self.label_seed + k, self.settings.label_episodes)
         log_settings = {"round": k, "policy": file_digest(previous), "spec": asdict(spec) | {"policy": "previous"}}
         runner = TrialRunner("local", self.workers, None, len(seeds))
@@ -273,6 +294,37 @@ def refine_policy(previous: LinearPolicy, examples: list, settings: IterationSet
     training = dict(mmp, examples=len(examples), teach=settings.teach, round=round_index,
                     train_agreement=round(planner.train_agreement_, 4))
     return LinearPolicy("firesim", FEATURE_NAMES, planner.weights_, training)
+
+
+def refine_free_weights(previous: LinearPolicy, demos: list[Demonstration], settings: IterationSettings,
+                        round_index: int) -> LinearPolicy:
+    """Round k's policy: MMP on the demonstrations moving only `settings.refine_features` and the
+    waiting_apart interaction, from round k-1's values; the other weights' bias is held, as part
+    of each example's fixed profits. While nothing burns the market spaces its awards by the
+    interaction, so an idle example carries the spacing kernel between its tasks (a busy one zero)."""
+    weights = np.array([previous.weights_by_name().get(n, 0.0) for n in FEATURE_NAMES])
+    free = [FEATURE_NAMES.index(n) for n in settings.refine_features]
+    held = [j for j in range(len(FEATURE_NAMES)) if j not in free]
+    pricer = ScenePricer()
+    examples = []
+    for demo in demos:
+        example = pricer.example(demo)
+        tasks = np.flatnonzero(demo.scene.health > 0)  # the market's tasks, as the pricer orders them
+        kernel = (np.zeros((len(tasks), len(tasks))) if demo.scene.burning.any() else
+                  spacing_kernel(demo.scene.world)[np.ix_(tasks, tasks)])
+        examples.append(InteractingExample(example.base + (example.features[:, held] @ weights[held])[None, :],
+                                           example.features[:, free], example.demonstrated, name=example.name,
+                                           decision=example.decision, interaction=kernel))
+    start = np.append(weights[free], previous.interactions.get(WAITING_APART, 0.0))
+    mmp = dict(TRAINING, regularization=settings.refine_regularization, iterations=settings.refine_iterations,
+               step_size=settings.refine_step)
+    planner = MaxMarginPlanner(**mmp, initial_weights=start).fit(examples)
+    weights[free] = planner.weights_[:-1]
+    training = dict(mmp, examples=len(examples), teach=settings.teach, round=round_index,
+                    refined=list(settings.refine_features) + [WAITING_APART],
+                    train_agreement=round(planner.train_agreement_, 4))
+    return LinearPolicy("firesim", FEATURE_NAMES, weights, training,
+                        interactions={WAITING_APART: float(planner.weights_[-1])})
 
 
 def rounds_table(rows: list[dict]) -> str:

@@ -18,6 +18,7 @@ from firesim.environment import Arrays, BatchState, Layout
 from firesim.features import FEATURE_NAMES, TaskFeatures, features_into
 from firesim.navigation import travel_row
 from firesim.policy import DefaultPolicy, Policy
+from firesim.spacing import WAITING_APART, space_awards
 from firesim.tasks import TaskMarket
 from learner import LinearPolicy
 from market import UNASSIGNED
@@ -43,6 +44,7 @@ class MarketController:
         self.policy = policy if policy is not None else DefaultPolicy()
         self.name = self.policy.name
         self._weights = linear_weights(self.policy)
+        self._spacing = float(getattr(self.policy, "interactions", {}).get(WAITING_APART, 0.0))
         self._buffers: Pricing | None = None
 
     def decide(self, layout: Layout, state: BatchState, episodes: Sequence[int] | np.ndarray) -> np.ndarray:
@@ -60,7 +62,15 @@ class MarketController:
         _allocate(layout.episode_b_start, episodes, buffers.n_tasks, buffers.tasks, state.burning, buffers.travel,
                   buffers.features, self._weights if self._weights is not None else np.empty(0),
                   self._weights is not None, buffers.bias, layout.config.fire_reward, targets)
+        if self._spacing:
+            self._wait_apart(layout, state, episodes, buffers, targets)
         return targets
+
+    def _wait_apart(self, layout: Layout, state: BatchState, episodes: np.ndarray, buffers: Pricing,
+                    targets: np.ndarray) -> None:
+        """Re-award the episodes where nothing burns with the policy's waiting_apart interaction."""
+        _space_idle(layout.arrays, layout.world_of, layout.episode_b_start, episodes, buffers.n_tasks, buffers.tasks,
+                    state.burning, buffers.travel, buffers.bias, self._spacing, targets)
 
     def price(self, layout: Layout, state: BatchState, episodes: np.ndarray) -> Pricing:
         """Each episode's tasks, travel times and features, as the market sees them (no bias yet)."""
@@ -196,3 +206,36 @@ def award(times, features, burning, weights, use_weights, bias, fire_reward, won
         for a in range(n_agents):
             profits[a, t] = (reward - times[a, t]) + bias[t]
     auction_into(profits, np.ones(count, dtype=np.int64), won)
+
+
+@njit(cache=True, nogil=True)
+def _space_idle(arrays: Arrays, world_of, episode_b_start, episodes, n_tasks, tasks, burning, travel, bias, spacing,
+                targets):  # pragma: no cover - compiled
+    """targets[i] of each episode where nothing burns, awarded again by `space_awards`."""
+    n_agents = targets.shape[1]
+    won = np.empty(n_agents, dtype=np.int64)
+    for i in range(episodes.size):
+        e = episodes[i]
+        b0, count = episode_b_start[e], n_tasks[e]
+        if count == 0:
+            continue
+        idle = True
+        for b in range(b0, episode_b_start[e + 1]):
+            if burning[b]:
+                idle = False
+                break
+        if not idle:
+            continue
+        wb0 = arrays.b_start[world_of[e]]
+        times = travel[n_agents * b0:n_agents * b0 + n_agents * count].reshape((n_agents, count))
+        profits = np.empty((n_agents, count))
+        centroids = np.empty((count, 2))
+        for t in range(count):
+            building = tasks[b0 + t]
+            centroids[t, 0] = arrays.centroid[wb0 + building, 0]
+            centroids[t, 1] = arrays.centroid[wb0 + building, 1]
+            for a in range(n_agents):
+                profits[a, t] = bias[b0 + t] - times[a, t]
+        space_awards(profits, centroids, spacing, won)
+        for a in range(n_agents):
+            targets[i, a] = tasks[b0 + won[a]] if won[a] != UNASSIGNED else UNASSIGNED

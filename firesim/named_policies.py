@@ -12,6 +12,7 @@ from firesim.expert import Expert
 from firesim.features import FEATURE_NAMES
 from firesim.improvement import RolloutPlanner
 from firesim.policy import DefaultPolicy
+from firesim.spacing import INTERACTIONS
 from learner.boosting import BoostedPolicy, load_policy
 from learner.policy import LinearPolicy
 
@@ -30,9 +31,13 @@ def resolve_policy(spec: str) -> DefaultPolicy | Expert | LinearPolicy | Boosted
     if spec == "expert":
         return Expert()
     if spec.startswith(PLANNER):
-        return RolloutPlanner(load_policy(spec.removeprefix(PLANNER), domain="firesim", known_features=FEATURE_NAMES),
-                              name=spec)
-    return load_policy(spec, domain="firesim", known_features=FEATURE_NAMES)
+        return RolloutPlanner(load_firesim_policy(spec.removeprefix(PLANNER)), name=spec)
+    return load_firesim_policy(spec)
+
+
+def load_firesim_policy(path: str | Path) -> LinearPolicy | BoostedPolicy:
+    """A policy file of this domain (validated: its features and interactions must be firesim's)."""
+    return load_policy(path, domain="firesim", known_features=FEATURE_NAMES, known_interactions=INTERACTIONS)
 
 
 def policy_file(spec: str) -> str | None:

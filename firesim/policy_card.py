@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from firesim.features import FEATURE_MEANINGS
+from firesim.spacing import INTERACTION_MEANINGS
 from learner.boosting import BoostedPolicy
 from learner.policy import LinearPolicy
 
@@ -25,8 +26,11 @@ def card(policy: LinearPolicy | BoostedPolicy) -> dict:
         meaning = FEATURE_MEANINGS.get(name, "a feature of the task")
         features.append({"name": name, "weight": float(weight), "meaning": meaning,
                          "in_words": _in_words(name, float(weight))})
+    interactions = [{"name": name, "weight": float(weight), "meaning": INTERACTION_MEANINGS.get(name, "")}
+                    for name, weight in policy.interactions.items()]
     return {"policy": policy.name, "domain": policy.domain, "features": features,
-            "weights": policy.weights_by_name(), "training": policy.training, "unit": "seconds of bias per unit"}
+            "weights": policy.weights_by_name(), "interactions": interactions, "training": policy.training,
+            "unit": "seconds of bias per unit"}
 
 
 def _in_words(name: str, weight: float) -> str:
@@ -42,6 +46,9 @@ def card_text(info: dict) -> str:
     for feature in sorted(info["features"], key=lambda f: -abs(f["weight"])):
         lines.append(f"  {feature['name']:>17} {feature['weight']:+8.2f} s   {feature['in_words']}")
         lines.append(f"  {'':>17} {'':>8}     (unit: {feature['meaning']})")
+    for interaction in info.get("interactions", []):
+        lines.append(f"  {interaction['name']:>17} {interaction['weight']:+8.2f} s   between awarded buildings: "
+                     f"{interaction['meaning']}")
     if "trees" in info:
         used = ", ".join(f"{n} {k}" for n, k in info["splits_per_feature"].items() if k)
         lines.append(f"plus {info['trees']} regression trees (LEARCH) added to that sum; their splits: "

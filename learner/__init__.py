@@ -3,19 +3,21 @@
 Domain-agnostic: it sees a domain only through training examples (DESIGN §3.1). The public API:
 
 - `TrainingExample`: the protocol an example implements; `AllocationExample` (one-shot
-  auctions) and `SequentialExample` (one item at a time) implement it;
+  auctions), `InteractingExample` (one-shot, with a weighted pairwise term between the awarded
+  tasks) and `SequentialExample` (one item at a time) implement it;
 - `MaxMarginPlanner`: `fit(examples)` learns `weights_` so that each demonstration beats every
   other allocation by a loss-scaled margin;
 - `LinearPolicy`: feature names and weights, `bias(features)`, saved to and loaded from YAML;
 - `paired_summary`, `paired_test`: statistics of paired trials.
 """
 
-from learner.examples import AllocationExample
+from learner.examples import AllocationExample, InteractingExample
 from learner.mmp import MaxMarginPlanner
 from learner.policy import LinearPolicy
 from learner.protocol import TrainingExample
 from learner.sequential import SequentialExample
 from learner.statistics import paired_summary, paired_test
 
-__all__ = ["AllocationExample", "LinearPolicy", "MaxMarginPlanner", "SequentialExample", "TrainingExample",
+__all__ = ["AllocationExample", "InteractingExample", "LinearPolicy", "MaxMarginPlanner", "SequentialExample",
+           "TrainingExample",
            "paired_summary", "paired_test"]

@@ -299,11 +299,12 @@ def _names(value: Any) -> list[str]:
     return names
 
 
-def load_policy(path: str | Path, domain: str, known_features: tuple[str, ...] | None = None):
-    """A policy file of either model: linear (weights) or boosted (trees)."""
+def load_policy(path: str | Path, domain: str, known_features: tuple[str, ...] | None = None,
+                known_interactions: tuple[str, ...] = ()):
+    """A policy file of either model: linear (weights, and the domain's interactions) or boosted (trees)."""
     from learner.policy import LinearPolicy
 
     raw = read_yaml(path)
     if isinstance(raw, dict) and raw.get("model") == "boosted":
         return BoostedPolicy.load(path, domain, known_features)
-    return LinearPolicy.load(path, domain, known_features)
+    return LinearPolicy.load(path, domain, known_features, known_interactions)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from market import UNASSIGNED, optimal_assignment, sequential_auction
+from market import UNASSIGNED, interacting_auction, optimal_assignment, sequential_auction
 
 
 @dataclass(frozen=True)
@@ -61,16 +61,19 @@ class AllocationExample:
     def allocate_with_bias(self, bias: np.ndarray, loss_scale: float = 0.0) -> np.ndarray:
         """The market's allocation on reward - cost + bias (per task) + loss_scale x loss: what a
         learner of any bias, linear or not (`learner.boosting`), asks of an example."""
-        profits = self.base + np.asarray(bias, dtype=float)[None, :]
-        if loss_scale:
-            wrong = np.ones_like(profits)
-            demo_agents = np.flatnonzero(self.demonstrated != UNASSIGNED)
-            if self.decision == "task":
-                wrong[:, self.demonstrated[demo_agents]] = 0.0  # any agent on a demonstrated task is right
-            else:
-                wrong[demo_agents, self.demonstrated[demo_agents]] = 0.0
-            profits = profits + loss_scale * wrong
-        return self._solve(profits)
+        return self._solve(self._with_loss(self.base + np.asarray(bias, dtype=float)[None, :], loss_scale))
+
+    def _with_loss(self, profits: np.ndarray, loss_scale: float) -> np.ndarray:
+        """profits + loss_scale on every (agent, task) pair that gets a demonstrated decision wrong."""
+        if not loss_scale:
+            return profits
+        wrong = np.ones_like(profits)
+        demo_agents = np.flatnonzero(self.demonstrated != UNASSIGNED)
+        if self.decision == "task":
+            wrong[:, self.demonstrated[demo_agents]] = 0.0  # any agent on a demonstrated task is right
+        else:
+            wrong[demo_agents, self.demonstrated[demo_agents]] = 0.0
+        return profits + loss_scale * wrong
 
     def predict(self, w: np.ndarray) -> np.ndarray:
         return self._solve(self.base + (self.features @ w)[None, :])
@@ -82,6 +85,34 @@ class AllocationExample:
     @property
     def decisions(self) -> int:
         return len(self.demonstrated)
+
+
+@dataclass(frozen=True)
+class InteractingExample(AllocationExample):
+    """An example whose market also prices pairs of awarded tasks (`market.interacting_auction`):
+    the learner's last weight scales `interaction` (n_tasks, n_tasks, symmetric, zero diagonal),
+    the others the task features. An allocation's joint features are its tasks' summed features
+    and the summed interaction over its pairs of tasks, so its score stays linear in the weights."""
+
+    interaction: np.ndarray | None = None
+
+    def _features_of(self, allocation: np.ndarray) -> np.ndarray:
+        chosen = allocation[allocation != UNASSIGNED]
+        pairs = 0.5 * float(self.interaction[np.ix_(chosen, chosen)].sum())
+        return np.concatenate([self.features[chosen].sum(axis=0), [pairs]])
+
+    def loss_augmented(self, w: np.ndarray, loss_scale: float = 1.0) -> tuple[np.ndarray, float, float]:
+        allocation = self._allocate(w, loss_scale)
+        return (self._features_of(allocation), loss_scale * self.hamming(allocation),
+                self._base_of(allocation) - self._base_of(self.demonstrated))
+
+    def predict(self, w: np.ndarray) -> np.ndarray:
+        return self._allocate(w, 0.0)
+
+    def _allocate(self, w: np.ndarray, loss_scale: float) -> np.ndarray:
+        w = np.asarray(w, dtype=float)
+        profits = self._with_loss(self.base + (self.features @ w[:-1])[None, :], loss_scale)
+        return interacting_auction(profits, w[-1] * self.interaction).task_of_agent
 
 
 @dataclass(frozen=True)

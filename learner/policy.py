@@ -21,6 +21,9 @@ class LinearPolicy:
     weights: np.ndarray  # (d,) one per feature name
     training: dict = field(default_factory=dict)  # the settings it was trained with, for the record
     name: str = "learned"
+    # Weights of pairwise terms the domain's market applies between the tasks it awards (by name;
+    # a domain defines what each means). Empty for a bias on per-task features alone.
+    interactions: dict[str, float] = field(default_factory=dict)
 
     def bias(self, features: Any) -> np.ndarray:
         """Bias per task. `features` has `names` and `values` (n_tasks, d), or is a plain matrix."""
@@ -34,16 +37,22 @@ class LinearPolicy:
         return {n: float(w) for n, w in zip(self.feature_names, self.weights, strict=True)}
 
     def to_dict(self) -> dict:
-        return {"version": POLICY_VERSION, "domain": self.domain, "features": list(self.feature_names),
-                "weights": [float(w) for w in self.weights], "training": self.training}
+        out = {"version": POLICY_VERSION, "domain": self.domain, "features": list(self.feature_names),
+               "weights": [float(w) for w in self.weights]}
+        if self.interactions:
+            out["interactions"] = {k: float(v) for k, v in self.interactions.items()}
+        return out | {"training": self.training}
 
     def save(self, path: str | Path) -> None:
         atomic_write_text(path, yaml.safe_dump(self.to_dict(), sort_keys=False))
 
     @staticmethod
-    def load(path: str | Path, domain: str, known_features: tuple[str, ...] | None = None) -> LinearPolicy:
-        """Load and validate a policy file for `domain`; its features must be among `known_features`."""
-        top = Fields(read_yaml(path), path, known=("version", "domain", "model", "features", "weights", "training"))
+    def load(path: str | Path, domain: str, known_features: tuple[str, ...] | None = None,
+             known_interactions: tuple[str, ...] = ()) -> LinearPolicy:
+        """Load and validate a policy file for `domain`; its features must be among `known_features`,
+        its interactions (if any) among `known_interactions`."""
+        top = Fields(read_yaml(path), path,
+                     known=("version", "domain", "model", "features", "weights", "interactions", "training"))
         top.expect_header(POLICY_VERSION, domain, "policy")
         if top.get("model", str, "linear or boosted", "linear") != "linear":
             raise top.error("model", "expected linear or boosted")
@@ -57,10 +66,22 @@ class LinearPolicy:
             if unknown:
                 raise top.error("features", f"expected names among {', '.join(known_features)}; "
                                             f"'{unknown[0]}' is not one")
+        interactions = top.get("interactions", _interactions, "a mapping of interaction names to finite numbers", {})
+        unknown = [n for n in interactions if n not in known_interactions]
+        if unknown:
+            known = ", ".join(known_interactions) if known_interactions else "none in this domain"
+            raise top.error("interactions", f"expected names among {known}; '{unknown[0]}' is not one")
         training = top.get("training", as_mapping, "a mapping of training settings", {})
-        return LinearPolicy(domain, tuple(names), weights, training, name=Path(path).stem)
+        return LinearPolicy(domain, tuple(names), weights, training, name=Path(path).stem, interactions=interactions)
 
 
+
+
+def _interactions(value: Any) -> dict[str, float]:
+    mapping = as_mapping(value)
+    if not all(isinstance(k, str) for k in mapping):
+        raise ValueError("bad names")
+    return {k: finite_number(v) for k, v in mapping.items()}
 
 
 def _names(value: Any) -> list[str]:

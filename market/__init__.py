@@ -5,7 +5,7 @@ returns who does what. A profit of -inf marks a pair that must never be awarded.
 """
 
 from market.assignment import UNASSIGNED, Assignment
-from market.auction import sequential_auction
+from market.auction import interacting_auction, sequential_auction
 from market.optimal import optimal_assignment
 
-__all__ = ["UNASSIGNED", "Assignment", "sequential_auction", "optimal_assignment"]
+__all__ = ["UNASSIGNED", "Assignment", "interacting_auction", "optimal_assignment", "sequential_auction"]

@@ -52,6 +52,34 @@ def sequential_auction(profits: np.ndarray, capacity: int | np.ndarray = 1) -> A
     return Assignment(task_of_agent, float(total))
 
 
+def interacting_auction(profits: np.ndarray, interaction: np.ndarray) -> Assignment:
+    """The sequential auction (one agent a task) where each award re-prices the open tasks:
+    after task t is awarded, every open task j's profit changes by interaction[t, j] for every
+    agent. A zero interaction is `sequential_auction`; a negative one spreads the awards out.
+    The total is the awarded profits with the pairwise terms of the awarded tasks (each pair once).
+
+    profits: (n_agents, n_tasks), finite or -inf; interaction: (n_tasks, n_tasks), finite.
+    """
+    profits = _validated(profits).copy()
+    interaction = np.asarray(interaction, dtype=np.float64)
+    n_agents, n_tasks = profits.shape
+    if interaction.shape != (n_tasks, n_tasks) or not np.isfinite(interaction).all():
+        raise ValueError(f"interaction must be a finite ({n_tasks}, {n_tasks}) matrix, got shape {interaction.shape}")
+    task_of_agent = np.full(n_agents, UNASSIGNED, dtype=np.int64)
+    total = 0.0
+    for _ in range(min(n_agents, n_tasks)):
+        flat = int(np.argmax(profits))  # row-major: ties go to the lowest agent, then the lowest task
+        agent, task = divmod(flat, n_tasks)
+        if profits[agent, task] == -np.inf:
+            break
+        task_of_agent[agent] = task
+        total += float(profits[agent, task])
+        profits[agent, :] = -np.inf
+        profits[:, task] = -np.inf
+        profits += interaction[task][None, :]  # -inf stays -inf
+    return Assignment(task_of_agent, total)
+
+
 @njit(cache=True, nogil=True)
 def auction_into(profits, remaining, task_of_agent):  # pragma: no cover - compiled
     """The auction on a finite-or--inf (agents x tasks) matrix, compiled, for callers that run many

@@ -53,6 +53,7 @@ class BoostedLike:
 
 LINEAR = LinearPolicy("firesim", ("fire", "closest_task", "blurred_health", "threatened_value"),
                       np.array([50.0, 300.0, -120.0, 40.0]))
+SPACED = LinearPolicy("firesim", LINEAR.feature_names, LINEAR.weights, interactions={"waiting_apart": -300.0})
 
 
 def test_pettingzoo_checkers_pass():
@@ -62,6 +63,7 @@ def test_pettingzoo_checkers_pass():
 
 @pytest.mark.parametrize(("policy", "world", "seed"), [
     ("default", "random", 5), (LINEAR, "random", 8), (BoostedLike(), "random", 9), ("default", "kouvola_30", 3),
+    (SPACED, "random", 7),  # an episode whose idle decisions the spacing changes
 ])
 def test_the_market_through_observations_plays_the_simulations_episode(policy, world, seed):
     expected_targets, expected_value = solo_run(seed, None if policy == "default" else policy, 100, world)

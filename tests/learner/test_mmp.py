@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from learner.examples import AllocationExample
+from learner.examples import AllocationExample, InteractingExample
 from learner.mmp import MaxMarginPlanner, example_subgradient
-from market import optimal_assignment, sequential_auction
+from market import interacting_auction, optimal_assignment, sequential_auction
 
 
 def planted_scenes(count: int, w_true: np.ndarray, rng: np.random.Generator, n_agents=3, n_tasks=8):
@@ -93,3 +93,37 @@ def test_task_decisions_ignore_who_serves_a_task():
     assert by_task.agreement(market_choice) == 1.0 and by_agent.agreement(market_choice) == 0.0
     difference, _ = example_subgradient(by_task, np.zeros(3), loss_scale=0.5)
     np.testing.assert_array_equal(difference, 0.0)
+
+
+def spaced_scenes(count: int, w_true: float, rng: np.random.Generator, n_agents=3, n_tasks=8):
+    """Tasks on a line; the demonstrations come from an auction that spaces its awards by w_true."""
+    examples = []
+    for _ in range(count):
+        base = -rng.uniform(0, 10, size=(n_agents, n_tasks))
+        position = np.sort(rng.uniform(0, 40, size=n_tasks))
+        kernel = np.exp(-np.abs(position[:, None] - position[None, :]) / 5.0)
+        np.fill_diagonal(kernel, 0.0)
+        features = rng.uniform(0, 1, size=(n_tasks, 1))
+        demonstrated = interacting_auction(base + 5.0 * features[:, 0][None, :], w_true * kernel).task_of_agent
+        examples.append(InteractingExample(base, features, demonstrated, interaction=kernel))
+    return examples
+
+
+def test_an_interaction_of_zero_teaches_as_a_plain_example():
+    rng = np.random.default_rng(4)
+    for example in spaced_scenes(10, -8.0, rng):
+        plain = AllocationExample(example.base, example.features, example.demonstrated)
+        w = rng.normal(0, 5, size=1)
+        joint = example.loss_augmented(np.append(w, 0.0), 2.0)
+        np.testing.assert_allclose(joint[0][:-1], plain.loss_augmented(w, 2.0)[0])
+        assert joint[1:] == pytest.approx(plain.loss_augmented(w, 2.0)[1:])
+        np.testing.assert_array_equal(example.predict(np.append(w, 0.0)), plain.predict(w))
+
+
+def test_mmp_learns_a_planted_spacing():
+    rng = np.random.default_rng(5)
+    train, held_out = spaced_scenes(80, -8.0, rng), spaced_scenes(200, -8.0, rng)
+    learner = MaxMarginPlanner(iterations=400, regularization=0.0, step_size=1.0, schedule="constant",
+                               loss_scale=0.3, initial_weights=np.zeros(2)).fit(train)
+    assert learner.weights_[-1] < -2.0  # awards spaced apart, as demonstrated
+    assert MaxMarginPlanner.agreement(held_out, learner.weights_) >= 0.9

@@ -36,3 +36,26 @@ def test_bad_policies_name_file_and_field(tmp_path, doc, field):
     with pytest.raises(InputError) as error:
         LinearPolicy.load(path, domain="firesim", known_features=("a", "b"))
     assert str(path) in str(error.value) and field in str(error.value)
+
+
+def test_interactions_round_trip_and_only_known_ones_load(tmp_path):
+    policy = LinearPolicy("firesim", ("a",), np.array([1.0]), interactions={"apart": -100.0})
+    path = tmp_path / "p.yaml"
+    policy.save(path)
+    assert LinearPolicy.load(path, "firesim", ("a",), ("apart",)).interactions == {"apart": -100.0}
+    with pytest.raises(InputError) as error:
+        LinearPolicy.load(path, "firesim", ("a",))  # a domain without interactions
+    assert str(path) in str(error.value) and "interactions" in str(error.value)
+    plain = tmp_path / "plain.yaml"
+    LinearPolicy("firesim", ("a",), np.array([1.0])).save(plain)
+    assert "interactions" not in plain.read_text()  # files of a bias alone stay as they were
+
+
+@pytest.mark.parametrize("interactions", [{"apart": ".nan"}, {"apart": "far"}, [1, 2], {"other": 1.0}])
+def test_bad_interactions_name_file_and_field(tmp_path, interactions):
+    path = tmp_path / "bad.yaml"
+    doc = {"version": 1, "domain": "firesim", "features": ["a"], "weights": [1], "interactions": interactions}
+    path.write_text(yaml.safe_dump(doc).replace("'.nan'", ".nan"))
+    with pytest.raises(InputError) as error:
+        LinearPolicy.load(path, "firesim", ("a",), ("apart",))
+    assert str(path) in str(error.value) and "interactions" in str(error.value)

@@ -4,7 +4,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from market import optimal_assignment, sequential_auction
+from market import interacting_auction, optimal_assignment, sequential_auction
 
 
 def profit_matrices(allow_forbidden: bool = True):
@@ -123,3 +123,29 @@ def test_filled_optimum_assigns_as_many_agents_as_any_assignment(profits):
     assert filled.n_assigned >= sequential_auction(profits).n_assigned
     free = optimal_assignment(profits)
     assert filled.total_profit <= free.total_profit + 1e-6
+
+
+@given(profit_matrices())
+@settings(max_examples=200, deadline=None)
+def test_an_interaction_of_zero_is_the_sequential_auction(profits):
+    n_tasks = profits.shape[1]
+    with_zero = interacting_auction(profits, np.zeros((n_tasks, n_tasks)))
+    plain = sequential_auction(profits)
+    np.testing.assert_array_equal(with_zero.task_of_agent, plain.task_of_agent)
+    assert with_zero.total_profit == pytest.approx(plain.total_profit)
+
+
+def test_a_negative_interaction_spreads_the_awards():
+    profits = np.array([[10.0, 9.0, 5.0], [10.0, 9.0, 5.0]])  # tasks 0 and 1 side by side, task 2 apart
+    apart = np.zeros((3, 3))
+    apart[0, 1] = apart[1, 0] = -6.0
+    assert sorted(sequential_auction(profits).task_of_agent.tolist()) == [0, 1]
+    spread = interacting_auction(profits, apart)
+    assert sorted(spread.task_of_agent.tolist()) == [0, 2]
+    assert spread.total_profit == pytest.approx(15.0)
+
+
+@pytest.mark.parametrize("interaction", [np.zeros((2, 2)), np.full((3, 3), np.nan), np.zeros(3)])
+def test_bad_interactions_are_refused(interaction):
+    with pytest.raises(ValueError, match="interaction"):
+        interacting_auction(np.zeros((2, 3)), interaction)
