@@ -3,7 +3,9 @@ bias, and the bias into each feature's share (weight × feature value, in second
 
 Profit for responder a and building k = reward(k) − travel_time(a, k) + bias(k), with
 bias(k) = Σ_i w_i f_ki for a linear policy; the default policy's bias is zero, so its
-explanations say so: travel cost alone decided.
+explanations say so: travel cost alone decided. A policy's `waiting_apart` interaction
+(`firesim.spacing`) also re-prices buildings while nothing burns, by what was awarded before
+them; these parts leave it out, so they explain the idle choices of such a policy only in part.
 """
 
 from __future__ import annotations

@@ -22,7 +22,9 @@ from firesim.iteration import (
     rounds_table,
 )
 from firesim.learning import train_policy
+from firesim.named_policies import load_firesim_policy
 from firesim.simulation import SimConfig, make_simulation
+from firesim.spacing import WAITING_APART
 from learner.boosting import BoostedPolicy, load_policy
 from plumbing.inputs import InputError
 
@@ -92,6 +94,11 @@ def test_iteration_writes_every_round_and_resumes_without_redoing_them(tmp_path)
     assert rows[1]["demonstrations"] > rows[0]["demonstrations"] == 6
     for name in ("policy.yaml", "demos.yaml"):
         assert (tmp_path / "round_1" / name).exists()
+    refined = load_firesim_policy(tmp_path / "round_1" / "policy.yaml")
+    first = load_firesim_policy(tmp_path / "round_0" / "policy.yaml")
+    assert WAITING_APART in refined.interactions and not first.interactions
+    moved = [n for n, w in refined.weights_by_name().items() if w != first.weights_by_name()[n]]
+    assert set(moved) <= {"fire"}  # only the weights the labels determine move; the rest stay round 0's
     gain = rows[1]["vs_round_0"]  # paired on the same trials, so the gain is the difference of the means
     assert gain["mean_difference"] == pytest.approx(rows[1]["mean_policy"] - rows[0]["mean_policy"])
     assert gain["difference_ci95"][0] <= gain["mean_difference"] <= gain["difference_ci95"][1]
@@ -167,3 +174,13 @@ def test_a_refinement_follows_labels_that_leave_a_fire_for_an_intact_building(le
         assert refined.weights[FEATURE_NAMES.index("fire")] < -500
         assert refined.training["regularization"] == 0.0 and refined.training["round"] == 1
         assert label.agreement(label.predict(refine_policy(six, [label], old, 1).weights)) == 0.0
+
+
+def test_idle_states_are_labelled_by_the_coverage_teacher(learned):
+    spec = LabelSpec(str(learned), QUICK, labels_per_episode=0, label_every=25, idle_labels_per_episode=3)
+    rows = label_episodes([0, 1], [4, 5], spec)
+    labels = [label for row in rows for label in row["labels"]]
+    assert labels and all(label["coverage"] == 1 and not any(label["burning"]) for label in labels)
+    assert all(len(set(label["allocation"])) == len(label["allocation"]) for label in labels)
+    demos = demonstrations_of(rows, 1)
+    assert len(demos) == len(labels) and all("coverage" in d.note for d in demos)
