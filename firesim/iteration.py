@@ -1,14 +1,16 @@
-"""Expert iteration (`firesim iterate`): rollouts on the learned market as the teacher, DAgger
-on the states the learned policy visits, MMP again, round after round.
+"""Expert iteration (`firesim iterate`): DAgger on the states the learned policy visits,
+labelled by a rollout planner on the learned market (while something burns) and by the
+coverage teacher of waiting places (while nothing burns), MMP again, round after round.
 
 Round 0 is the policy learned from the six bundled scenes. Round k plays episodes with round
-k-1's policy, labels states on the way with a rollout planner whose base policy is round
-k-1's market (`firesim.improvement`), adds the labels to every earlier round's (the six
-scenes included) and trains round k on them all, from round k-1's weights. A label teaches
-the planner's choice, or (`teach="values"`, cost-sensitive as in AggreVaTe) that its best
-candidate must beat each other candidate it weighed by what that one loses in its futures.
-Every round is measured on the same paired evaluation trials against the default, and its
-planner on the first of them.
+k-1's policy and labels states on the way: busy ones with a rollout planner whose base policy
+is round k-1's market (`firesim.improvement`), idle ones with `firesim.spacing`'s coverage
+teacher. It adds the labels to every earlier round's (the six scenes included) and refines
+round k-1's fire weight and its waiting_apart spacing on them all; the other weights stay
+round 0's. With `teach="values"` (cost-sensitive, as in AggreVaTe) a busy label teaches
+instead that the planner's best candidate must beat each other one it weighed by what that
+one loses in its futures, and all nine weights move. Every round is measured on the same
+paired evaluation trials against the default, and its planner on the first of them.
 
 DIR/round_k/ holds policy.yaml, demos.yaml (the labels so far), labels/ (the labelled
 episodes, resumable) and the comparisons evaluation/ and planner/; DIR/rounds.jsonl has a row
