@@ -89,8 +89,9 @@ class LabelSpec:
 
 
 def label_episodes(indices: list[int], seeds: list[int], spec: LabelSpec) -> list[dict]:
-    """Trial function: play each seed's episode with the policy and label states on the way
-    with the planner's allocation (a row per episode, JSON)."""
+    """Trial function: play each seed's episode with the policy and label states on the way,
+    busy ones with the planner's allocation, idle ones with the coverage teacher's waiting
+    places (a row per episode, JSON)."""
     rows = []
     pricer = ScenePricer()
     for index, seed in zip(indices, seeds, strict=True):
@@ -101,7 +102,7 @@ def label_episodes(indices: list[int], seeds: list[int], spec: LabelSpec) -> lis
         for _ in range(spec.ticks):
             due = sim.tick % spec.label_every == spec.label_every // 2
             state = {"tick": sim.tick, "health": sim.health.tolist(), "burning": sim.burning.astype(int).tolist(),
-                     "agents": sim.positions.tolist()}
+                     "agents": sim.positions.tolist()} if due else {}
             if due and sim.burning.any() and busy < spec.labels_per_episode:
                 busy += 1
                 allocation = planner.plan(sim.layout, sim.state, 0)
