@@ -90,3 +90,22 @@ def test_the_coverage_teacher_spreads_its_waiting_places():
         spreads.append(mean_gap(sim.world, places) - mean_gap(sim.world, sim.controller.decide(
             sim.layout, sim.state, [0])[0]))
     assert spreads and np.mean(spreads) > 5.0
+
+
+def test_the_compiled_market_spaces_as_the_learners_auction_does(six_scene_policy):
+    """The market's tick (space_awards) and the learner's model of it (interacting_auction on
+    spacing_kernel) award the same buildings, so what MMP fits is what the market plays."""
+    from firesim.market_control import MarketController
+    from market import interacting_auction
+
+    controller, checked = MarketController(spaced(six_scene_policy, -300.0)), 0
+    for sim, idle in idle_and_busy_states(range(20)):
+        if not idle:
+            continue
+        targets = controller.decide(sim.layout, sim.state, [0])[0]
+        market, bias = controller.market_of(sim.layout, 0), controller.bias_of(sim.layout, 0)
+        kernel = spacing_kernel(sim.world)[np.ix_(market.tasks, market.tasks)]
+        won = interacting_auction(market.base + bias[None, :], -300.0 * kernel).task_of_agent
+        np.testing.assert_array_equal(targets, market.tasks[won])
+        checked += 1
+    assert checked >= 5
