@@ -3,8 +3,9 @@
 A per-task bias ranks the same buildings first for every responder, so between fires the
 market sends all of them to the same dense block. The policy's `waiting_apart` interaction
 spaces them out: while nothing in the episode burns, each award re-prices every other building
-by w·exp(−d / SPACING_SCALE) (d between centroids, zero beyond SPACING_CUTOFF), through
-`market.interacting_auction`. Since aftershocks strike buildings uniformly, waiting places pay
+by w·exp(−d / SPACING_SCALE) (d between centroids, zero beyond SPACING_CUTOFF): the
+learner's `market.interacting_auction` on `spacing_kernel`, compiled for the market's tick as
+`space_awards`. Since aftershocks strike buildings uniformly, waiting places pay
 by how well they cover the next ignition: `coverage_allocation` is the teacher of idle states
 in expert iteration (the rollout planner does not weigh them; docs/expert_iteration.md).
 """

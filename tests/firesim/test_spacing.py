@@ -109,3 +109,21 @@ def test_the_compiled_market_spaces_as_the_learners_auction_does(six_scene_polic
         np.testing.assert_array_equal(targets, market.tasks[won])
         checked += 1
     assert checked >= 5
+
+
+def test_beyond_the_exhaustive_search_greedy_then_swaps_still_picks_valid_places(monkeypatch):
+    import firesim.spacing as spacing
+
+    pricer, checked = ScenePricer(), 0
+    for sim, idle in idle_and_busy_states():
+        if not idle:
+            continue
+        market = pricer.price(Scene.of(sim))
+        exhaustive = coverage_allocation(sim.world, sim.health, market)
+        monkeypatch.setattr(spacing, "_EXHAUSTIVE_UP_TO", 0)
+        greedy = coverage_allocation(sim.world, sim.health, market)
+        monkeypatch.undo()
+        assert len(set(greedy.tolist())) == len(greedy) and (sim.health[greedy] > 0).all()
+        assert mean_gap(sim.world, greedy) > 0.5 * mean_gap(sim.world, exhaustive)  # spread out too
+        checked += 1
+    assert checked
