@@ -70,6 +70,19 @@ def _under_a_file(path: Path) -> Path | None:
     return None
 
 
+def _unwritable(path: Path) -> str | None:
+    """Why nothing can be written at `path`, judged at its nearest existing folder (a read-only
+    file system, no permission), so a command refuses before its work rather than after."""
+    for parent in path.absolute().parents:
+        if parent.is_dir():
+            if os.access(parent, os.W_OK | os.X_OK):
+                return None
+            read_only = os.statvfs(parent).f_flag & os.ST_RDONLY
+            return f"{short_repr(str(parent))} is on a read-only file system" if read_only else \
+                f"{short_repr(str(parent))} is not writable"
+    return None
+
+
 def output_file(suffixes: tuple[str, ...]) -> Callable[[str], Path]:
     """An argparse type for a file to write: the right suffix, not a folder, not under a file."""
     def parse(text: str) -> Path:
@@ -83,6 +96,9 @@ def output_file(suffixes: tuple[str, ...]) -> Callable[[str], Path]:
         if blocker is not None:
             raise argparse.ArgumentTypeError(f"cannot write {short_repr(text)}: {short_repr(str(blocker))} is a "
                                              "file, not a folder")
+        why = _unwritable(path)
+        if why is not None:
+            raise argparse.ArgumentTypeError(f"cannot write {short_repr(text)}: {why}")
         return path
     return parse
 
@@ -96,6 +112,9 @@ def output_folder(text: str) -> Path:
     if blocker is not None:
         raise argparse.ArgumentTypeError(f"cannot make {short_repr(text)}: {short_repr(str(blocker))} is a file, "
                                          "not a folder")
+    why = _unwritable(path / "x")  # the folder itself, if it exists, must take files
+    if why is not None:
+        raise argparse.ArgumentTypeError(f"cannot write into {short_repr(text)}: {why}")
     return path
 
 

@@ -4,6 +4,7 @@ line is still being imported ends cleanly (exit 130, no traceback)."""
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 
 
@@ -19,6 +20,9 @@ def _quiet_interrupts(unraisable) -> None:
 def launch(prog: str, cli_module: str) -> int:
     """Import `cli_module` and return its `main()`; only the standard library is imported first."""
     sys.unraisablehook = _quiet_interrupts
+    # rerun's own log lines (a sink's write failure, in several lines) would break the rule that
+    # an error is one line; the commands report those failures themselves. RUST_LOG=warn shows them.
+    os.environ.setdefault("RUST_LOG", "off")
     try:
         cli = importlib.import_module(cli_module)
     except KeyboardInterrupt:

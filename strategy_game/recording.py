@@ -15,6 +15,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 from rerun.blueprint.encodings import TimelineColumn
 
+from plumbing.recording_file import RecordingFile
 from strategy_game.features import Placement, task_name
 from strategy_game.rules import GameOutcome
 
@@ -41,8 +42,7 @@ def record_game(path: Path, advantages: np.ndarray, ours: tuple, theirs: tuple, 
     """Play one game out in physics, replaying the matchups `outcome` resolved (rules.play_one),
     and write it to `path`; returns the score the physics counted (the outcome's)."""
     stream = rr.RecordingStream("strategy_game", make_default=False, make_thread_default=False)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    stream.save(str(path), default_blueprint=blueprint())
+    file = RecordingFile(stream, path, blueprint())  # written beside, renamed when whole
     lanes = [LANE_GAP * (k + 1) for k in range(len(advantages))]
     log_field(stream, advantages, lanes, names)
     space = pymunk.Space()
@@ -66,8 +66,7 @@ def record_game(path: Path, advantages: np.ndarray, ours: tuple, theirs: tuple, 
             if role == "offense" and guards_ahead(agents, body, team, k):
                 body.velocity = (0.0, 0.0)
         log_tick(stream, agents, points, names)
-    stream.flush()
-    stream.disconnect()
+    file.finish()
     return points[0] - points[1]
 
 

@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
@@ -437,3 +438,141 @@ def test_an_interrupt_lost_inside_compiled_code_is_not_printed_but_other_errors_
     for kind in (KeyboardInterrupt, ValueError):
         _quiet_interrupts(type("Unraisable", (), {"exc_type": kind})())
     assert [u.exc_type for u in reported] == [ValueError]
+
+
+# ------------------------------------------------------------------ disks, footprints and folders (round three)
+
+
+def _one_line_refusal(code, capsys) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "Traceback" not in err[0], err
+    return err[0]
+
+
+def _run(main, argv) -> int:
+    try:
+        return main(argv)
+    except SystemExit as stop:
+        return stop.code
+
+
+@pytest.mark.parametrize("argv", [
+    ["train", "--out", "{out}/p.yaml"], ["demos", "expert", "--count", "1", "--out", "{out}/d.yaml"],
+    ["run", "--ticks", "5", "--record", "{out}/r.rrd"], ["compare", "--policy", "default", "--out", "{out}/c"],
+    ["iterate", "--rounds", "1", "--out", "{out}/it"], ["learning-curve", "--out", "{out}/lc"],
+    ["policy", "{policy}", "--png", "{out}/card.png"],
+])
+@pytest.mark.parametrize("why", ["read-only", "no permission"])
+def test_an_output_on_a_read_only_disk_is_refused_before_any_work(argv, why, tmp_path, capsys, monkeypatch):
+    # As root the folder's mode would not stop a write, so the system's answers are what is simulated.
+    import plumbing.commands as commands
+
+    out = tmp_path / "locked"
+    out.mkdir()
+    real_access, real_statvfs = os.access, os.statvfs
+    monkeypatch.setattr(commands.os, "access", lambda p, mode: False if Path(p) == out else real_access(p, mode))
+
+    class Flags:
+        def __init__(self, path):
+            self.f_flag = (os.ST_RDONLY if why == "read-only" else 0) if Path(path) == out else \
+                real_statvfs(path).f_flag
+
+    monkeypatch.setattr(commands.os, "statvfs", Flags)
+    monkeypatch.setattr("firesim.learning.training.train_policy", lambda *a, **k: pytest.fail("trained first"))
+    line = _one_line_refusal(_run(firesim_main, [a.format(out=out, policy="iterated") for a in argv]), capsys)
+    assert str(out) in line and ("read-only" in line if why == "read-only" else "not writable" in line)
+    assert list(out.iterdir()) == []
+
+
+@pytest.mark.parametrize("free_mib, when", [(0.5, "at the start"), (7.9, "at the start"), (64, "as it grows")])
+def test_a_recording_on_a_full_disk_is_one_line_and_keeps_the_old_file(free_mib, when, tmp_path, capsys,
+                                                                      monkeypatch):
+    import shutil
+
+    from plumbing import recording_file
+
+    old = tmp_path / "r.rrd"
+    old.write_bytes(b"an older recording")
+    calls = []
+
+    def usage(path):
+        calls.append(path)
+        free = free_mib if when == "at the start" or len(calls) > 1 else 16 * 1024
+        return shutil._ntuple_diskusage(32 * 2**30, 0, int(free * 2**20))
+
+    monkeypatch.setattr(recording_file.shutil, "disk_usage", usage)
+    if when == "as it grows":
+        monkeypatch.setattr(recording_file, "MIN_FREE", 128 * 2**20)
+    line = _one_line_refusal(_run(firesim_main, ["run", "--ticks", "600", "--record", str(old)]), capsys)
+    assert str(old) in line and "MiB" in line
+    assert old.read_bytes() == b"an older recording"
+    assert [p.name for p in tmp_path.iterdir()] == ["r.rrd"]  # no part file left beside it
+
+
+def _scribble(n: int, seed: int) -> list:
+    """A ring of `n` random points in a 100 m square: edges that cross each other ~n²/10 times."""
+    rng = np.random.default_rng(seed)
+    return (rng.random((n, 2)) * 100 + 50).round(3).tolist()
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(n=st.integers(60, 3000), seed=st.integers(0, 2**16))
+def test_a_footprint_too_tangled_to_repair_is_refused_within_a_second(tmp_path, n, seed):
+    from firesim.world import geometry
+
+    ring = _scribble(n, seed)
+    path = tmp_path / "tangle.yaml"
+    path.write_text(yaml.safe_dump({"version": 1, "size": [300, 300],
+                                    "buildings": [{"id": "knot", "polygon": ring}]}))
+    start = time.perf_counter()
+    with pytest.raises(InputError, match="cross each other more than") as error:
+        load_world(path)
+    assert time.perf_counter() - start < 1.0 and "buildings[0]" in str(error.value)
+    assert geometry.self_crossings(geometry.polygon(ring), geometry.MAX_CROSSINGS) > geometry.MAX_CROSSINGS
+
+
+@pytest.mark.parametrize("vertices, where", [(5_001, "one footprint"), (100_000, "one footprint"),
+                                             (2_600, "the world")])
+def test_footprints_over_their_vertex_budget_are_refused_before_geometry(tmp_path, vertices, where):
+    from firesim.world import geometry
+
+    angles = np.linspace(0, 2 * np.pi, vertices, endpoint=False)
+    ring = np.c_[8.5 + 0.0004 * np.cos(angles), 47.3 + 0.0004 * np.sin(angles)].tolist()
+    copies = 1 if where == "one footprint" else geometry.MAX_WORLD_VERTICES // vertices + 1
+    features = [{"type": "Feature", "properties": {"building": "yes"},
+                 "geometry": {"type": "Polygon", "coordinates": [[[x + 0.001 * i, y] for x, y in ring]]}}
+                for i in range(copies)]
+    path = tmp_path / "town.geojson"
+    path.write_text(json.dumps({"type": "FeatureCollection", "features": features}))
+    start = time.perf_counter()
+    with pytest.raises(InputError, match="vertices") as error:
+        load_world(path)
+    assert time.perf_counter() - start < 5.0 and str(path) in str(error.value)
+    assert vertices > geometry.MAX_VERTICES or copies * vertices > geometry.MAX_WORLD_VERTICES
+
+
+def test_a_random_town_too_large_is_refused_before_it_is_generated(capsys, monkeypatch):
+    monkeypatch.setattr("firesim.world.town.generate_world", lambda *a, **k: pytest.fail("generated first"))
+    line = _one_line_refusal(firesim_main(["run", "--buildings", "100000", "--ticks", "1"]), capsys)
+    assert "--buildings" in line and "GiB" in line
+
+
+def test_a_learning_curve_verifies_its_points_and_is_held_while_it_runs(tmp_path, capsys, monkeypatch):
+    from firesim.learning import curve
+    from plumbing.inputs import locked_folder
+
+    monkeypatch.setattr(curve, "POINTS", ((1, "scenes"), (2, "scenes")))
+    argv = ["learning-curve", "--out", str(tmp_path / "lc"), "--trials", "2", "--workers", "1", "--quiet"]
+    assert firesim_main(argv) == 0
+    capsys.readouterr()
+    policy = tmp_path / "lc" / "scenes_2" / "policy.yaml"
+    kept = policy.read_bytes()
+    for damage in (kept[: len(kept) // 2], kept.replace(b"fire", b"size", 1), b""):
+        policy.write_bytes(damage)
+        line = _one_line_refusal(firesim_main(argv + ["--resume"]), capsys)
+        assert str(policy) in line and "changed" in line
+    policy.write_bytes(kept)
+    assert firesim_main(argv + ["--resume"]) == 0
+    _one_line_refusal(firesim_main(argv[:5] + ["3", "--resume", "--quiet"]), capsys)  # other settings
+    with locked_folder(tmp_path / "lc", "test"):
+        assert "in use" in _one_line_refusal(firesim_main(argv + ["--resume"]), capsys)

@@ -7,17 +7,19 @@ import time
 from pathlib import Path
 
 from firesim.cli.options import (
+    add_cluster_options,
     add_output_options,
     add_workers_option,
     add_world_options,
     checked_policy,
+    executor_of,
     limited,
     progress_enabled,
     say_if_compiling,
     world_spec,
 )
 from plumbing.commands import output_folder
-from plumbing.inputs import InputError, strict_json
+from plumbing.inputs import strict_json
 
 
 def add_parser(commands) -> None:
@@ -32,10 +34,7 @@ def add_parser(commands) -> None:
     compare.add_argument("--ticks", type=limited("ticks"), default=500, help="ticks per episode (default 500)")
     add_world_options(compare)
     add_workers_option(compare)
-    compare.add_argument("--executor", choices=("local", "dask"), default="local",
-                         help="local process pool, or dask.distributed (default local)")
-    compare.add_argument("--scheduler", metavar="ADDRESS",
-                         help="with --executor dask: an existing scheduler (default: start a LocalCluster)")
+    add_cluster_options(compare)
     compare.add_argument("--out", type=output_folder, required=True, metavar="DIR", help="folder for the results")
     compare.add_argument("--record-trials", type=limited("record_trials"), default=0, metavar="K",
                          help="write side-by-side recordings of the first K trials into --out")
@@ -45,8 +44,9 @@ def add_parser(commands) -> None:
 
     demo = commands.add_parser("demo", help="the main job: train, compare, record (as the paper did)",
                                description="Train on the six bundled demonstrations, compare learned against "
-                                           "default over paired trials on all cores, record a telling trial side "
-                                           "by side, and print our figures beside the paper's.")
+                                           "default over paired trials on all cores (and the bundled iterated "
+                                           "policy on the same trials), record a telling trial side by side, and "
+                                           "print our figures beside the paper's.")
     demo.add_argument("--trials", type=limited("trials"), default=100, help="paired trials (default 100)")
     demo.add_argument("--ticks", type=limited("ticks"), default=500, help="ticks per episode (default 500)")
     add_workers_option(demo)
@@ -63,15 +63,14 @@ def command_compare(args: argparse.Namespace) -> int:
     from learner.evaluation import trial_seeds
     from plumbing.progress import Progress
 
-    if args.scheduler and args.executor != "dask":
-        raise InputError("--scheduler: goes with --executor dask")
+    executor = executor_of(args)
     world = args.world if args.world == "random" else str(resolve_world_path(args.world).resolve())
     world_spec(args)  # validate a world file before any work
     spec = FireTrialSpec(checked_policy(args.policy, "--policy"), checked_policy(args.baseline, "--baseline"),
                          args.ticks, args.agents, args.buildings, world)
     say_if_compiling()  # one line on stderr when the kernels compile (a first run)
     with Progress(args.trials, "firesim compare", enabled=progress_enabled(args)) as bar:
-        summary = compare(spec, args.trials, args.seed, args.out, args.executor, args.workers, args.scheduler,
+        summary = compare(spec, args.trials, args.seed, args.out, executor, args.workers, args.scheduler,
                           args.resume, on_row=bar.advance)
     seeds = trial_seeds(args.seed, args.trials)
     for index in range(min(args.record_trials, args.trials)):
@@ -104,13 +103,14 @@ def command_demo(args: argparse.Namespace) -> int:
               f"them -> {path}")
 
     say_if_compiling()  # one line on stderr when the kernels compile (a first run)
-    with Progress(args.trials, "2. paired trials", enabled=progress_enabled(args)) as bar:
+    with Progress(2 * args.trials, "2. paired trials", enabled=progress_enabled(args)) as bar:
         demo = paper_demo(args.out, args.trials, args.ticks, args.seed, args.workers, trained, bar.advance)
     telling = demo.telling
-    print(f"2. {args.trials} paired trials of {args.ticks} ticks (3 agents, 18 buildings) -> {demo.folder}/")
+    print(f"2. {args.trials} paired trials of {args.ticks} ticks (3 agents, 18 buildings), learned and the bundled "
+          f"iterated policy each against the default -> {demo.folder}/")
     print(f"3. trial {telling['trial']} (learned {telling['policy']:.0%} vs default {telling['baseline']:.0%}) "
-          f"recorded side by side -> {demo.recording}  (open with: rerun {demo.recording})\n")
-    for name, paper, ours in paper_table(demo.summary):
-        print(f"  {name:<32} {paper:>18} {ours:>10}")
+          f"recorded side by side with iterated -> {demo.recording}  (open with: rerun {demo.recording})\n")
+    for name, paper, ours in paper_table(demo.summary, demo.iterated):
+        print(f"  {name:<32} {paper:>18} {ours:>13}")
     print(f"\ndone in {time.perf_counter() - start:.0f} s; histogram: {demo.folder / 'histogram.png'}")
     return 0

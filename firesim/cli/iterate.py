@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import argparse
 
-from firesim.cli.options import add_long_run_options, limited, messages, say_if_compiling
+from firesim.cli.options import (
+    add_cluster_options,
+    add_long_run_options,
+    executor_of,
+    limited,
+    messages,
+    say_if_compiling,
+)
 from plumbing.commands import output_folder
 from plumbing.inputs import strict_json
 
@@ -24,6 +31,7 @@ def add_parser(commands) -> None:
                          help="what a label teaches: the planner's choice (default) or the values of every candidate "
                               "it weighed (cost-sensitive)")
     add_long_run_options(iterate, "iteration", "the rounds as one JSON object")
+    add_cluster_options(iterate, needs_executor=False)
     iterate.set_defaults(handler=command_iterate)
 
     curve = commands.add_parser("learning-curve", help="value and wins against the number of demonstrations",
@@ -43,6 +51,7 @@ def command_iterate(args: argparse.Namespace) -> int:
     settings = IterationSettings(teach=args.teach)
     say_if_compiling()  # one line on stderr when the kernels compile (a first run)
     rows = Iteration(args.out, args.seed, settings, workers=args.workers, resume=args.resume,
+                     executor=executor_of(args, needs_executor=False), scheduler=args.scheduler,
                      say=messages(args)).run(args.rounds)
     if args.json:
         print(strict_json({"rounds": rows, "out": str(args.out)}))

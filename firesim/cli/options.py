@@ -53,6 +53,25 @@ def add_long_run_options(parser: argparse.ArgumentParser, run: str, printed: str
     add_output_options(parser, printed, "no progress messages")
 
 
+def add_cluster_options(parser: argparse.ArgumentParser, needs_executor: bool = True) -> None:
+    """--executor and --scheduler: where the trials run (a local pool, or Dask)."""
+    parser.add_argument("--executor", choices=("local", "dask"), default="local",
+                        help="local process pool, or dask.distributed (default local)")
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help="an existing Dask scheduler, e.g. tcp://host:8786 " +
+                             ("(with --executor dask; default: start a LocalCluster)" if needs_executor else
+                              "(implies --executor dask; without it, --executor dask starts a LocalCluster)"))
+
+
+def executor_of(args: argparse.Namespace, needs_executor: bool = True) -> str:
+    """The executor the options ask for (--scheduler given alone implies Dask, where allowed)."""
+    if args.scheduler and args.executor != "dask":
+        if needs_executor:
+            raise InputError("--scheduler: goes with --executor dask")
+        return "dask"
+    return args.executor
+
+
 def world_files(args: argparse.Namespace) -> list[Path]:
     """The file the world option reads, if any (to refuse writing over it)."""
     from firesim.world.maps import resolve_world_path
@@ -67,6 +86,12 @@ def world_spec(args: argparse.Namespace):
     from firesim.world.files import load_world
 
     world = args.world if args.world == "random" else load_world(args.world)
+    if world == "random":  # refused from its size at once, not after generating it
+        from firesim.world.grid import DEFAULT_CELL, check_world_fits
+        from firesim.world.town import town_side
+
+        side = town_side(args.buildings)
+        check_world_fits((side, side), DEFAULT_CELL, args.buildings, 0.0, source="--buildings")
     try:
         check_scale(args.agents, args.buildings if world == "random" else world.n_buildings)
     except ValueError as exc:

@@ -23,11 +23,21 @@ from learner.policy import LinearPolicy
 from learner.policy_file import load_policy
 from plumbing.inputs import InputError, short_path
 
-POLICY_HELP = ("default (nearest fire), expert (plans with the true fire model), a policy file (YAML, linear or "
-               "boosted), planner:POLICY.yaml (rollouts on that policy's market) or rl:DIR/model.zip (a "
-               "reinforcement-learning baseline, `firesim rl train`)")
+POLICY_HELP = ("default (nearest fire), expert (plans with the true fire model), iterated (the bundled policy of "
+               "three rounds of expert iteration), a policy file (YAML, linear or boosted), planner:POLICY.yaml "
+               "(rollouts on that policy's market) or rl:DIR/model.zip (a reinforcement-learning baseline, "
+               "`firesim rl train`)")
 PLANNER = "planner:"
 NAMED = ("default", "expert")
+# Policies shipped with the package, by name. `iterated` is round 3 of
+# `firesim iterate --rounds 3 --seed 1` (docs/guide/learning.md, "The iterated policy").
+BUNDLED = {"iterated": "iterated.yaml"}
+BUNDLED_FOLDER = Path(__file__).resolve().parents[1] / "data" / "policies"
+
+
+def bundled_policy_path(name: str) -> Path | None:
+    """The file of a bundled policy name, None for any other name."""
+    return BUNDLED_FOLDER / BUNDLED[name] if name in BUNDLED else None
 
 
 def resolve_policy(spec: str) -> DefaultPolicy | Expert | LinearPolicy | BoostedPolicy | RolloutPlanner | RLController:
@@ -47,7 +57,9 @@ def resolve_policy(spec: str) -> DefaultPolicy | Expert | LinearPolicy | Boosted
 
 
 def load_firesim_policy(path: str | Path) -> LinearPolicy | BoostedPolicy:
-    """A policy file of this domain (validated: its features and interactions must be firesim's)."""
+    """A policy file of this domain, or a bundled policy by name (validated: its features and
+    interactions must be firesim's)."""
+    path = bundled_policy_path(str(path)) or path
     if not Path(path).exists():
         raise InputError(_unknown_name(str(path)))
     try:
@@ -61,9 +73,13 @@ def load_firesim_policy(path: str | Path) -> LinearPolicy | BoostedPolicy:
 
 
 def _unknown_name(spec: str) -> str:
-    near = difflib.get_close_matches(spec.lower(), NAMED, n=1, cutoff=0.6)
+    names = (*NAMED, *BUNDLED)
+    if spec in NAMED:  # asked for where a file of weights is needed
+        return (f"{spec!r} is a rule without a file of weights (expected a policy file or a bundled policy: "
+                f"{', '.join(BUNDLED)})")
+    near = difflib.get_close_matches(spec.lower(), names, n=1, cutoff=0.6)
     hint = f"; did you mean {near[0]!r}?" if near else ""
-    return (f"{short_path(spec)}: no such file or policy name{hint} (expected {', '.join(NAMED)}, a policy file, "
+    return (f"{short_path(spec)}: no such file or policy name{hint} (expected {', '.join(names)}, a policy file, "
             f"{PLANNER}POLICY.yaml or {RL_PREFIX}DIR/model.zip)")
 
 
@@ -87,13 +103,15 @@ def policy_file(spec: str) -> str | None:
     """The file a policy name reads, if any."""
     if spec in NAMED:
         return None
-    return spec.removeprefix(PLANNER).removeprefix(RL_PREFIX)
+    path = spec.removeprefix(PLANNER).removeprefix(RL_PREFIX)
+    bundled = bundled_policy_path(path)
+    return path if bundled is None else str(bundled)
 
 
 def absolute(spec: str) -> str:
     """The name with its file made absolute (workers may run elsewhere)."""
     path = policy_file(spec)
-    if path is None:
-        return spec
+    if path is None or bundled_policy_path(spec.removeprefix(PLANNER)) is not None:
+        return spec  # a bundled name is found the same way wherever a worker runs
     prefix = next((p for p in (PLANNER, RL_PREFIX) if spec.startswith(p)), "")
     return prefix + str(Path(path).resolve())

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
@@ -42,12 +43,13 @@ def trial_world(spec: FireTrialSpec, seed: int) -> World:
     return _WORLDS[spec.world]
 
 
-def trial_simulations(spec: FireTrialSpec, seed: int):
-    """The policy's and the baseline's simulations of one trial, sharing the world's model."""
+def trial_simulations(spec: FireTrialSpec, seed: int, also: tuple[str, ...] = ()):
+    """The policy's and the baseline's simulations of one trial (then those of `also`'s
+    policies), sharing the world's model."""
     config = replace(SimConfig(), n_agents=spec.n_agents, ticks=spec.ticks)
     model = WorldModel(trial_world(spec, seed), config)
     return [make_simulation(seed, config, policy=resolve_policy(name), model=model)
-            for name in (spec.policy, spec.baseline)]
+            for name in (spec.policy, spec.baseline, *also)]
 
 
 BATCH_TRIALS = 50  # trials stepped in lockstep by one worker (100 episodes)
@@ -92,6 +94,7 @@ def compare(spec: FireTrialSpec, trials: int, seed: int, out: Path, executor: st
     # settings left at None are not written, so folders of older versions still resume
     settings = dict({k: v for k, v in asdict(spec).items() if v is not None}, trials=trials, seed=seed,
                     digests=policy_digests(spec))
+    settings.update({role: portable(settings[role], out) for role in ("policy", "baseline")})
     seeds = trial_seeds(seed, trials)
     runner = TrialRunner(executor, workers, scheduler, trials)
     try:
@@ -108,6 +111,17 @@ def compare(spec: FireTrialSpec, trials: int, seed: int, out: Path, executor: st
     finally:
         runner.close()
     return summarise(spec, out, seed)
+
+
+def portable(name: str, out: Path) -> str:
+    """A policy's name as a folder stores it: a file relative to the folder, so that a folder
+    moved together with its policies (as `firesim iterate`'s rounds are) still resumes; the
+    digests say whether the file is the same."""
+    path = policy_file(name)
+    if path is None:
+        return name
+    prefix = name[:len(name) - len(path)]
+    return prefix + os.path.relpath(Path(path).resolve(), Path(out).resolve())
 
 
 def policy_digests(spec: FireTrialSpec) -> dict[str, str]:
@@ -137,16 +151,17 @@ def _label(name: str) -> str:
     return name if path is None else ("planner:" if name.startswith(PLANNER) else "") + Path(path).stem
 
 
-def record_trial(spec: FireTrialSpec, index: int, seed: int, path: Path) -> dict[str, float]:
-    """A side-by-side recording of one trial (both runs as subtrees of one recording)."""
+def record_trial(spec: FireTrialSpec, index: int, seed: int, path: Path, also: tuple[str, ...] = ()
+                 ) -> dict[str, float]:
+    """A side-by-side recording of one trial: the policy, the baseline and any policies of
+    `also` on the same world and streams, each a subtree of one recording."""
     from firesim.viz import recording
 
-    policy_sim, baseline_sim = trial_simulations(spec, seed)
-    runs = {"policy": policy_sim, "baseline": baseline_sim}
-    names = {"policy": _run_name(spec.policy, "policy"), "baseline": _run_name(spec.baseline, "baseline")}
-    if names["policy"] == names["baseline"]:
-        names = {"policy": "policy", "baseline": "baseline"}
-    sims = {names[k]: sim for k, sim in runs.items()}
+    names = [_run_name(spec.policy, "policy"), _run_name(spec.baseline, "baseline"),
+             *[_run_name(name, f"run{k}") for k, name in enumerate(also, 2)]]
+    if len(set(names)) < len(names):
+        names = ["policy", "baseline", *[f"run{k}" for k in range(2, 2 + len(also))]]
+    sims = dict(zip(names, trial_simulations(spec, seed, also), strict=True))
     stream = recording.open_recording(path, recording.comparison_blueprint(list(sims)))
     try:
         return recording.record_side_by_side(stream, sims, spec.ticks)

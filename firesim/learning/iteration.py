@@ -21,6 +21,7 @@ trials), and DIR/rounds.png draws them.
 from __future__ import annotations
 
 import json
+import math
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
@@ -40,12 +41,12 @@ from firesim.learning.training import TRAINING, demonstration_examples, train_po
 from firesim.viz.rounds_picture import draw_rounds, gain_over_first
 from firesim.world.town import generate_world
 from learner import LinearPolicy
-from learner.evaluation import TrialLog, TrialRunner, file_digest, read_rows, trial_seeds
+from learner.evaluation import TrialLog, TrialRunner, file_digest, read_rows, read_settings, trial_seeds
 from learner.examples import CandidateExample, InteractingExample
 from learner.mmp import MaxMarginPlanner
 from learner.policy_file import load_policy
 from market import UNASSIGNED
-from plumbing.inputs import InputError, atomic_write_text, strict_json
+from plumbing.inputs import InputError, atomic_write_text, locked_folder, short_repr, strict_json
 
 
 @dataclass(frozen=True)
@@ -166,47 +167,76 @@ class Iteration:
     """The rounds of `firesim iterate` in one folder (resumable round by round, trial by trial)."""
 
     def __init__(self, out: Path, seed: int, settings: IterationSettings = IterationSettings(),
-                 workers: int | None = None, resume: bool = False,
-                 say: Callable[[str], None] = lambda text: None) -> None:
+                 workers: int | None = None, resume: bool = False, executor: str = "local",
+                 scheduler: str | None = None, say: Callable[[str], None] = lambda text: None) -> None:
         self.out, self.seed, self.settings, self.workers, self.say = out, seed, settings, workers, say
+        self.resume, self.executor, self.scheduler = resume, executor, scheduler
         self.rounds_path = out / "rounds.jsonl"
-        if self.rounds_path.exists() and not resume:
-            raise InputError(f"{out} already holds rounds.jsonl; use --resume to continue it or choose another folder")
-        stored = out / "settings.json"
-        wanted = json.loads(strict_json({"seed": seed, "settings": asdict(settings)}))  # as stored: tuples are lists
-        if resume and stored.exists():
-            if json.loads(stored.read_text()) != wanted:
-                raise InputError(f"{out} was started with other settings: resume it with those, or choose another "
-                                 "folder")
-        out.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(stored, strict_json(wanted, indent=1))
-        self.rows = _read_rounds(self.rounds_path)
+        self.rows: list[dict] = []
         streams = np.random.SeedSequence(seed).generate_state(2)
         self.evaluation_seed, self.label_seed = int(streams[0]), int(streams[1])
 
     def run(self, rounds: int) -> list[dict]:
-        for k in range(rounds + 1):
-            if any(r["round"] == k for r in self.rows):
-                continue
-            start = time.perf_counter()
-            folder = self.out / f"round_{k}"
-            folder.mkdir(exist_ok=True)
-            demos_so_far = self._demonstrations(k, folder)
-            policy = folder / "policy.yaml"
-            if not policy.exists():
-                self._train(k, folder, policy)
-            row = self._measure(k, folder, policy, demos_so_far)
-            row["seconds"] = round(time.perf_counter() - start, 1)
-            self.rows.append(row)
-            with open(self.rounds_path, "a", encoding="utf-8") as handle:
-                handle.write(strict_json(row) + "\n")
-            self.say(f"round {k}: learned {row['mean_policy']:.3f} (wins {row['wins_vs_default']}), planner "
-                     f"{row['mean_expert'] if row['mean_expert'] is None else round(row['mean_expert'], 3)}, "
-                     f"default {row['mean_default']:.3f}, {row['demonstrations']} demonstrations, "
-                     f"{row['seconds']:.0f} s")
-            draw_rounds(self.rows, {r["round"]: self._learned_values(r["round"]) for r in self.rows},
-                        self.evaluation_seed, self.out / "rounds.png")
+        """Run (or finish) rounds 0..`rounds`; the folder is held while they run, so a second
+        iteration on it is refused, and what it holds is verified before it is used."""
+        with locked_folder(self.out, "iteration"):
+            self._open_folder()
+            for k in range(rounds + 1):
+                if not any(r["round"] == k for r in self.rows):
+                    self._round(k)
         return sorted(self.rows, key=lambda r: r["round"])
+
+    def _open_folder(self) -> None:
+        """Check the folder against these settings and verify its finished rounds (a torn last
+        line is dropped and the file rewritten, so the next row starts on a line of its own)."""
+        out, stored = self.out, self.out / "settings.json"
+        started = self.rounds_path.exists() or any(out.glob("round_*"))
+        if started and not self.resume:
+            raise InputError(f"{out} already holds an iteration; use --resume to continue it or choose another folder")
+        wanted = json.loads(strict_json({"seed": self.seed, "settings": asdict(self.settings)}))  # tuples as lists
+        before = read_settings(out)
+        if started and before is None:
+            raise InputError(f"{out} holds rounds but no settings.json: they cannot be matched to these settings; "
+                             "choose another folder")
+        if before is not None and before != wanted:
+            raise InputError(f"{out} was started with other settings: resume it with those, or choose another folder")
+        atomic_write_text(stored, strict_json(wanted, indent=1))
+        self.rows = _read_rounds(self.rounds_path, self.settings.evaluation_trials)
+        for row in self.rows:
+            self._verify(row)
+        atomic_write_text(self.rounds_path, "".join(strict_json(r) + "\n" for r in self.rows))
+
+    def _verify(self, row: dict) -> None:
+        """A stored round must be what its folder's trials say (a hand-edited row is refused)."""
+        k = row["round"]
+        trials = read_rows(self.out / f"round_{k}" / "evaluation" / "trials.jsonl")
+        policy = np.array([r["policy"] for r in trials])
+        baseline = np.array([r["baseline"] for r in trials])
+        if (len(trials) != self.settings.evaluation_trials or not (self.out / f"round_{k}" / "policy.yaml").exists()
+                or not np.isclose(policy.mean(), row["mean_policy"], rtol=0, atol=1e-9)
+                or int((policy > baseline).sum()) != row["wins_vs_default"]):
+            raise InputError(f"{self.rounds_path}: round {k} does not match round_{k}/'s policy and trials; remove "
+                             "its line and the ones after it to run them again, or choose another folder")
+
+    def _round(self, k: int) -> None:
+        start = time.perf_counter()
+        folder = self.out / f"round_{k}"
+        folder.mkdir(exist_ok=True)
+        demos_so_far = self._demonstrations(k, folder)
+        policy = folder / "policy.yaml"
+        if not policy.exists():
+            self._train(k, folder, policy)
+        row = self._measure(k, folder, policy, demos_so_far)
+        row["seconds"] = round(time.perf_counter() - start, 1)
+        self.rows.append(row)
+        with open(self.rounds_path, "a", encoding="utf-8") as handle:
+            handle.write(strict_json(row) + "\n")
+        self.say(f"round {k}: learned {row['mean_policy']:.3f} (wins {row['wins_vs_default']}), planner "
+                 f"{row['mean_expert'] if row['mean_expert'] is None else round(row['mean_expert'], 3)}, "
+                 f"default {row['mean_default']:.3f}, {row['demonstrations']} demonstrations, "
+                 f"{row['seconds']:.0f} s")
+        draw_rounds(self.rows, {r["round"]: self._learned_values(r["round"]) for r in self.rows},
+                    self.evaluation_seed, self.out / "rounds.png")
 
     def _learned_values(self, k: int) -> np.ndarray:
         """Round k's policy's values on the evaluation trials, in trial order."""
@@ -248,7 +278,7 @@ class Iteration:
                          self.settings.label_every, idle_labels_per_episode=self.settings.idle_labels_per_episode)
         seeds = trial_seeds(self.label_seed + k, self.settings.label_episodes)
         log_settings = {"round": k, "policy": file_digest(previous), "spec": asdict(spec) | {"policy": "previous"}}
-        runner = TrialRunner("local", self.workers, None, len(seeds))
+        runner = TrialRunner(self.executor, self.workers, self.scheduler, len(seeds))
         try:
             log = TrialLog(folder / "labels", log_settings, True, seeds)
             try:
@@ -270,7 +300,8 @@ class Iteration:
         settings = self.settings
         self.say(f"round {k}: {settings.evaluation_trials} paired trials against the default")
         learned = compare(FireTrialSpec(str(policy.resolve()), "default"), settings.evaluation_trials,
-                          self.evaluation_seed, folder / "evaluation", workers=self.workers, resume=True)
+                          self.evaluation_seed, folder / "evaluation", self.executor, self.workers, self.scheduler,
+                          resume=True)
         row = {"round": k, "demonstrations": demonstrations, "mean_policy": learned["mean_policy"],
                "mean_default": learned["mean_baseline"], "wins_vs_default": learned["wins"],
                "p_vs_default": learned["p_value"], "mean_expert": None, "planner_trials": 0}
@@ -280,7 +311,8 @@ class Iteration:
             self.say(f"round {k}: its planner on the first {settings.planner_trials} of those trials")
             planned = compare(FireTrialSpec(PLANNER + str(base), "default", planner=settings.planner),
                               settings.planner_trials,
-                              self.evaluation_seed, folder / "planner", workers=self.workers, resume=True)
+                              self.evaluation_seed, folder / "planner", self.executor, self.workers, self.scheduler,
+                              resume=True)
             same = [r["policy"] for r in read_rows(folder / "evaluation" / "trials.jsonl")
                     if r["trial"] < settings.planner_trials]
             row.update(mean_expert=planned["mean_policy"], planner_trials=settings.planner_trials,
@@ -344,22 +376,54 @@ def rounds_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def _read_rounds(path: Path) -> list[dict]:
-    """The finished rounds (a last line torn by an interruption is dropped; another bad line is an error)."""
+ROUND_FIELDS = {"mean_policy": (0.0, 1.0), "mean_default": (0.0, 1.0), "p_vs_default": (0.0, 1.0),
+                "seconds": (0.0, 1e7)}
+
+
+def _read_rounds(path: Path, trials: int) -> list[dict]:
+    """The finished rounds, each checked for its fields and ranges, in order from round 0 (a last
+    line torn by an interruption is dropped; any other bad line is an error naming it)."""
     if not path.exists():
         return []
-    lines = path.read_text(encoding="utf-8").split("\n")
-    rows = []
+    lines = path.read_text(encoding="utf-8", errors="replace").split("\n")
+    rows: list[dict] = []
     for number, line in enumerate(lines, 1):
         if not line.strip():
             continue
         try:
             row = json.loads(line)
-        except json.JSONDecodeError:
+        except (json.JSONDecodeError, RecursionError):
             if number == len(lines):
                 continue
             raise InputError(f"{path}: line {number}: not a JSON row; remove the line or use another folder") from None
-        if not isinstance(row, dict) or not isinstance(row.get("round"), int):
-            raise InputError(f"{path}: line {number}: expected a row with a round; remove it or use another folder")
+        problem = _round_problem(row, len(rows), trials)
+        if problem:
+            raise InputError(f"{path}: line {number}: {problem}; remove the line or use another folder")
         rows.append(row)
     return rows
+
+
+def _round_problem(row: object, expected: int, trials: int) -> str:
+    def whole(value: object) -> bool:
+        return isinstance(value, int) and not isinstance(value, bool)
+
+    if not isinstance(row, dict) or not whole(row.get("round")):
+        return "expected a row with an integer round"
+    if row["round"] != expected:
+        return f"round {short_repr(row['round'])} where round {expected} was expected (rounds are in order from 0)"
+    for key, (low, high) in ROUND_FIELDS.items():
+        value = row.get(key)
+        if not isinstance(value, (int, float)) or isinstance(value, bool) or not low <= value <= high:
+            return f"{key} is {short_repr(value)}, expected a number from {low:g} to {high:g}"
+    for key, high in (("wins_vs_default", trials), ("demonstrations", 10**7), ("planner_trials", trials)):
+        if not whole(row.get(key)) or not 0 <= row[key] <= high:
+            return f"{key} is {short_repr(row.get(key))}, expected a whole number from 0 to {high}"
+    expert = row.get("mean_expert")
+    if expert is not None and (not isinstance(expert, (int, float)) or isinstance(expert, bool)
+                               or not 0.0 <= expert <= 1.0):
+        return f"mean_expert is {short_repr(expert)}, expected null or a number from 0 to 1"
+    gain = row.get("vs_round_0")
+    if row["round"] >= 1 and not (isinstance(gain, dict) and all(
+            isinstance(gain.get(k), (int, float)) and math.isfinite(gain[k]) for k in ("mean_difference", "p_value"))):
+        return "vs_round_0 is missing or not a paired summary"
+    return ""

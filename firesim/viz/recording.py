@@ -13,7 +13,6 @@ that north is up in the viewer, whose 2D views draw y down.
 from __future__ import annotations
 
 import functools
-import os
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -37,7 +36,8 @@ from firesim.viz.palette import (
     fuel_colour,
 )
 from market import UNASSIGNED
-from plumbing.inputs import InputError, one_line, short_path
+from plumbing.inputs import InputError, one_line
+from plumbing.recording_file import RecordingFile
 
 APPLICATION_ID = "firesim"
 
@@ -118,27 +118,18 @@ def run_blueprint(run: str) -> rrb.Blueprint:
     )
 
 
-_WRITING: dict[int, tuple[Path, Path]] = {}  # stream -> (the part file it writes, the file it becomes)
+_WRITING: dict[int, RecordingFile] = {}  # stream -> the file it writes
 
 
 def open_recording(path: str | Path | None, blueprint: rrb.Blueprint, spawn: bool = False) -> rr.RecordingStream:
     """A new recording stream to `path` (or a spawned viewer), with `blueprint` embedded. The file
     is written beside `path` and takes its place when `close` finishes it, so a failure leaves
-    whatever was at `path` whole."""
+    whatever was at `path` whole (`plumbing.recording_file`)."""
     stream = rr.RecordingStream(APPLICATION_ID, make_default=False, make_thread_default=False)
     if spawn:
         stream.spawn(default_blueprint=blueprint)
     else:
-        final = Path(path)
-        final.parent.mkdir(parents=True, exist_ok=True)
-        part = final.with_name(f".{final.name}.part")
-        try:
-            stream.save(str(part), default_blueprint=blueprint)
-        except RuntimeError as exc:  # rerun could not write (a full disk)
-            part.unlink(missing_ok=True)
-            raise InputError(f"{short_path(final)}: the recording could not be written ({one_line(str(exc))[:160]})") \
-                from None
-        _WRITING[id(stream)] = (part, final)
+        _WRITING[id(stream)] = RecordingFile(stream, path, blueprint)
     return stream
 
 
@@ -168,10 +159,13 @@ class EpisodeRecorder:
             self.flush()
 
     def flush(self) -> None:
-        """Send everything gathered so far."""
+        """Send everything gathered so far (a file's disk checked for room first)."""
         batch = self.episode.take()
         if not batch.ticks:
             return
+        file = _WRITING.get(id(self.stream))
+        if file is not None:
+            file.check_space()
         self._send_agents(batch)
         self._send_buildings(batch)
         self._send_fire(batch)
@@ -309,19 +303,23 @@ def _changed_rows(rows: np.ndarray, before: np.ndarray | None) -> tuple[np.ndarr
 def close(stream: rr.RecordingStream, *recorders: EpisodeRecorder) -> None:
     """Send what the recorders still hold, then finish the file (or the viewer connection). A
     write that fails (a full disk) is an InputError naming the file, and the part file goes."""
-    part, final = _WRITING.pop(id(stream), (None, None))
+    file = _WRITING.pop(id(stream), None)
     try:
         for recorder in recorders:
             recorder.flush()
+    except RuntimeError as exc:
+        if file is not None:
+            raise file.abandon(file.error(exc)) from None
+        raise
+    except BaseException:
+        if file is not None:
+            file.abandon()
+        raise
+    if file is None:
         stream.flush()
         stream.disconnect()
-        if part is not None:
-            os.replace(part, final)
-    except (RuntimeError, OSError) as exc:
-        if part is not None:
-            part.unlink(missing_ok=True)
-        raise InputError(f"{short_path(final)}: the recording could not be written ({one_line(str(exc))[:160]})") \
-            from None
+    else:
+        file.finish()
 
 
 @contextmanager
@@ -334,11 +332,10 @@ def recorded_episode(path: str | Path | None, spawn: bool, sim: Simulation, run:
         recorder = EpisodeRecorder(stream, run, sim)
         yield recorder
     except RuntimeError as exc:  # rerun could not write (a full disk): the file goes, the error is one line
-        part, final = _WRITING.pop(id(stream), (None, None))
-        if part is not None:
-            part.unlink(missing_ok=True)
-        raise InputError(f"{short_path(final or 'the viewer')}: the recording could not be written "
-                         f"({one_line(str(exc))[:160]})") from None
+        file = _WRITING.pop(id(stream), None)
+        if file is None:
+            raise InputError(f"the viewer: the recording could not be sent ({one_line(str(exc))[:160]})") from None
+        raise file.abandon(file.error(exc)) from None
     finally:
         if id(stream) in _WRITING or path is None:
             close(stream, *([recorder] if recorder is not None else []))

@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import shapely
 import yaml
 from shapely.geometry import MultiPolygon, Polygon
 
@@ -96,7 +97,7 @@ def world_from_dict(doc, path: str | Path) -> World:
     if not raw:
         raise top.error("buildings", "expected at least one building, got an empty list")
     check_world_fits((width, height), DEFAULT_CELL, len(raw), 0.0, source=str(path))
-    buildings, seen = [], set()
+    buildings, seen, vertices = [], set(), 0
     for i, entry in enumerate(raw):
         item = Fields(entry, path, top.child("buildings", i), known=BUILDING_FIELDS)
         bid = item.get("id", _identifier, "an id (string or integer)")
@@ -104,6 +105,10 @@ def world_from_dict(doc, path: str | Path) -> World:
             raise item.error("id", f"expected a unique id, {short_repr(bid)} is used twice")
         seen.add(bid)
         footprint = _footprint(item, width, height)
+        vertices += int(shapely.get_num_coordinates(footprint))
+        if vertices > geometry.MAX_WORLD_VERTICES:
+            raise item.error("polygon", f"the footprints so far have {vertices:,} vertices; a world holds at most "
+                                        f"{geometry.MAX_WORLD_VERTICES:,}")
         buildings.append(Building(bid, footprint))
     agents = None
     if top.has("agents"):
@@ -128,6 +133,19 @@ def world_from_dict(doc, path: str | Path) -> World:
 
 def _footprint(item: Fields, width: float, height: float) -> geometry.Footprint:
     """A building's footprint from `polygon` (and `holes`), `parts`, or `center` and `size`."""
+    try:
+        shape = _shape(item)
+    except geometry.FootprintError as error:
+        raise item.error("parts" if item.has("parts") else "polygon", str(error)) from None
+    if shape is None or shape.area < 1e-6:
+        raise item.error("polygon", "expected a polygon with non-zero area")
+    x0, y0, x1, y1 = shape.bounds
+    if x0 < 0 or y0 < 0 or x1 > width or y1 > height:
+        raise item.error("polygon", f"expected vertices inside the world [0, {width:g}] x [0, {height:g}]")
+    return shape
+
+
+def _shape(item: Fields) -> geometry.Footprint | None:
     if item.has("parts"):
         entries = item.get("parts", as_list, "a list of {polygon, holes} parts")
         if not entries:
@@ -144,11 +162,6 @@ def _footprint(item: Fields, width: float, height: float) -> geometry.Footprint:
         size = item.get("size", lambda v: np.array([positive_number(x) for x in _pair(v)]),
                         "[width, height], both positive")
         shape = geometry.rectangle(center, size)
-    if shape is None or shape.area < 1e-6:
-        raise item.error("polygon", "expected a polygon with non-zero area")
-    x0, y0, x1, y1 = shape.bounds
-    if x0 < 0 or y0 < 0 or x1 > width or y1 > height:
-        raise item.error("polygon", f"expected vertices inside the world [0, {width:g}] x [0, {height:g}]")
     return shape
 
 

@@ -23,7 +23,7 @@ from shapely.geometry import MultiPolygon
 from firesim.world import geometry
 from firesim.world.grid import DEFAULT_CELL, check_world_fits
 from firesim.world.town import Building, World
-from plumbing.inputs import InputError, read_json
+from plumbing.inputs import InputError, read_json, short_repr
 
 EARTH_RADIUS = 6_371_008.8  # metres (mean)
 MARGIN = 20.0  # metres of open ground around the footprints
@@ -42,12 +42,19 @@ def load_geojson(path: str | Path) -> World:
     rings = [ring for polygons in shapes for rings in polygons for ring in rings if len(ring) >= 3]
     if not rings:
         raise InputError(f"{path}: expected at least one usable building polygon, all were degenerate")
+    vertices = sum(len(ring) for ring in rings)
+    if vertices > geometry.MAX_WORLD_VERTICES:
+        raise InputError(f"{path}: the footprints have {vertices:,} vertices; a world holds at most "
+                         f"{geometry.MAX_WORLD_VERTICES:,} (take a smaller area, or simplify them)")
     project = _projection(rings)
     footprints, kept_ids = [], []
-    for polygons, bid in zip(shapes, ids, strict=True):
+    for index, (polygons, bid) in enumerate(zip(shapes, ids, strict=True)):
         pieces = [geometry.polygon(project(rings[0]), [project(h) for h in rings[1:]])
                   for rings in polygons if len(rings[0]) >= 3]
-        footprint = geometry.repaired(MultiPolygon(pieces)) if pieces else None
+        try:
+            footprint = geometry.repaired(MultiPolygon(pieces)) if pieces else None
+        except geometry.FootprintError as error:
+            raise InputError(f"{path}: building {index} ({short_repr(bid)}): {error}") from None
         if footprint is None or footprint.area < MIN_AREA:
             skipped["degenerate"] += 1
             continue

@@ -14,6 +14,17 @@ from shapely.geometry import MultiPolygon, Polygon
 
 Footprint = Polygon | MultiPolygon
 
+# Budgets on what one footprint may cost. GEOS's make_valid is super-linear in the crossings
+# of a ring (100 random vertices, 1,188 crossings: 0.9 s; 400: a minute) and runs in C, where
+# no signal reaches it; a footprint's triangles become pymunk shapes, ~1 KiB each.
+MAX_VERTICES = 5_000  # per footprint, all its rings (OpenStreetMap's largest buildings have a few thousand)
+MAX_CROSSINGS = 200  # self-crossings repaired per footprint (a drawn bow-tie has one or two)
+MAX_WORLD_VERTICES = 250_000  # all footprints of a world (a town of 5,000 buildings has ~50,000)
+
+
+class FootprintError(ValueError):
+    """A footprint over a budget; the caller names where it came from."""
+
 
 def polygon(shell: np.ndarray | Sequence, holes: Sequence = ()) -> Polygon:
     """A polygon from (k, 2) vertices (the closing repeat optional) and optional hole rings."""
@@ -28,8 +39,16 @@ def rectangle(center: np.ndarray | Sequence, size: np.ndarray | Sequence) -> Pol
 
 def repaired(geometry: shapely.Geometry) -> Footprint | None:
     """The polygonal part of `geometry` made valid (self-crossing rings, overlapping parts
-    merged), or None when nothing with an area is left."""
+    merged), or None when nothing with an area is left. A footprint over `MAX_VERTICES`, or
+    with more than `MAX_CROSSINGS` to repair, is a FootprintError, found in well under a second."""
+    count = int(shapely.get_num_coordinates(geometry))
+    if count > MAX_VERTICES:
+        raise FootprintError(f"a footprint of {count:,} vertices; at most {MAX_VERTICES:,} (simplify it first)")
     if not geometry.is_valid:
+        crossings = self_crossings(geometry, MAX_CROSSINGS)
+        if crossings > MAX_CROSSINGS:
+            raise FootprintError(f"a footprint whose edges cross each other more than {MAX_CROSSINGS} times; at most "
+                                 f"{MAX_CROSSINGS} are repaired (is it a footprint?)")
         geometry = shapely.make_valid(geometry)
     parts = [g for g in shapely.get_parts(geometry) if isinstance(g, Polygon) and g.area > 0.0]
     if not parts:
@@ -38,6 +57,27 @@ def repaired(geometry: shapely.Geometry) -> Footprint | None:
         return parts[0]
     merged = shapely.union_all(parts)
     return merged if isinstance(merged, (Polygon, MultiPolygon)) and merged.area > 0.0 else None
+
+
+def self_crossings(geometry: shapely.Geometry, cap: int) -> int:
+    """How many pairs of the geometry's edges cross, counted until more than `cap` are found
+    (edges meeting at a shared vertex do not cross)."""
+    segments = []
+    for ring in shapely.get_rings(shapely.get_parts(geometry)):
+        xy = np.asarray(ring.coords)
+        if len(xy) >= 2:
+            segments.append(np.stack([xy[:-1], xy[1:]], axis=1))
+    if not segments:
+        return 0
+    lines = shapely.linestrings(np.concatenate(segments))
+    tree = shapely.STRtree(lines)
+    found = 0
+    for start in range(0, len(lines), 256):  # in chunks: a random scribble stops at the first
+        first, second = tree.query(lines[start:start + 256], predicate="crosses")
+        found += int(np.count_nonzero(second > first + start))
+        if found > cap:
+            break
+    return found
 
 
 def parts(footprint: Footprint) -> list[Polygon]:

@@ -91,12 +91,17 @@ class TownLayout:
     initial_fires: int = 2
 
 
+def town_side(n_buildings: int, layout: TownLayout = TownLayout()) -> float:
+    """Metres on a side of a generated town of `n_buildings` (known before it is generated)."""
+    return layout.side_per_18_buildings * math.sqrt(max(n_buildings, 18) / 18.0)
+
+
 def generate_world(n_buildings: int, rng: np.random.Generator, layout: TownLayout = TownLayout()) -> World:
     """A town of `n_buildings` rectangles grouped in blocks, seeded by `rng`."""
     if n_buildings < 1:
         raise ValueError("a world needs at least one building")
     scale = math.sqrt(max(n_buildings, 18) / 18.0)
-    side = layout.side_per_18_buildings * scale
+    side = town_side(n_buildings, layout)
     per_side = max(3, round(3 * scale))
     pitch = side / per_side
     block_side = pitch - layout.street_width
@@ -148,4 +153,4 @@ def _fill_block(x0: float, y0: float, side: float, count: int, rng: np.random.Ge
     return placed
 
 
-__all__ = ["Building", "World", "WorldError", "TownLayout", "generate_world"]
+__all__ = ["Building", "World", "WorldError", "TownLayout", "generate_world", "town_side"]

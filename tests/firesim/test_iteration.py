@@ -2,6 +2,7 @@
 boosted model, at small scale (the full-scale figures are in the README and `firesim iterate`)."""
 
 import json
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -27,7 +28,7 @@ from firesim.learning.iteration import (
 from firesim.learning.training import train_policy
 from learner.boosting import BoostedPolicy
 from learner.policy_file import load_policy
-from plumbing.inputs import InputError
+from plumbing.inputs import InputError, locked_folder
 
 QUICK = PlannerSettings(horizon=20, commit=5, samples=2, swaps=1)
 
@@ -110,9 +111,62 @@ def test_iteration_writes_every_round_and_resumes_without_redoing_them(tmp_path)
     assert f"{100 * gain['mean_difference']:+.1f} (p {gain['p_value']:.2g})" in table[2]
     written = (tmp_path / "rounds.jsonl").read_text()
     with pytest.raises(InputError, match="--resume"):
-        small_iteration(tmp_path)
+        small_iteration(tmp_path).run(1)
     assert small_iteration(tmp_path, resume=True).run(1) == rows
     assert (tmp_path / "rounds.jsonl").read_text() == written
+
+
+def _rows_of(text: str) -> list[dict]:
+    return [json.loads(line) for line in text.splitlines() if line.strip()]
+
+
+def _damaged_rounds(written: str):
+    """Members of the class "a rounds file someone else wrote": each with what the refusal names."""
+    rows = _rows_of(written)
+    line = lambda row: json.dumps(row) + "\n"  # noqa: E731
+    yield "not JSON", written + "not json\n" + line(rows[1]), "line 3: not a JSON row"
+    yield "a string", line(rows[0]) + '"abc"\n', "line 2: expected a row with an integer round"
+    yield "a duplicate", written + line(rows[1]), "line 3: round 1 where round 2"
+    yield "out of order", line(rows[1]) + line(rows[0]), "line 1: round 1 where round 0"
+    yield "a later round", line(rows[0]) + line(dict(rows[1], round=5)), "line 2: round 5 where round 1"
+    for key, bad in (("mean_policy", 7.0), ("mean_policy", -0.5), ("mean_policy", "abc"), ("wins_vs_default", 10**6),
+                     ("wins_vs_default", 2.5), ("p_vs_default", None), ("demonstrations", -1), ("seconds", True)):
+        yield f"{key}={bad!r}", line(rows[0]) + line(dict(rows[1], **{key: bad})), f"line 2: {key} is"
+    yield "vs_round_0 missing", line(rows[0]) + line({k: v for k, v in rows[1].items() if k != "vs_round_0"}), \
+        "vs_round_0 is missing"
+    edited = dict(rows[1], mean_policy=round(1 - rows[1]["mean_policy"], 6))
+    yield "an edited value in range", line(rows[0]) + line(edited), "round 1 does not match round_1/"
+    yield "an edited count in range", line(rows[0]) + line(dict(rows[1], wins_vs_default=(rows[1][
+        "wins_vs_default"] + 1) % 5)), "round 1 does not match"
+
+
+def test_a_resumed_iteration_verifies_its_rounds_file(tmp_path):
+    first = small_iteration(tmp_path / "it").run(1)
+    written = (tmp_path / "it" / "rounds.jsonl").read_text()
+    for name, text, message in _damaged_rounds(written):
+        (tmp_path / "it" / "rounds.jsonl").write_text(text)
+        with pytest.raises(InputError, match=re.escape(message)):
+            small_iteration(tmp_path / "it", resume=True).run(1)
+        assert (tmp_path / "it" / "rounds.jsonl").read_text() == text, name  # refused before anything is written
+    # a last line torn by an interruption is dropped, and the next row starts on a line of its own
+    (tmp_path / "it" / "rounds.jsonl").write_text(written.splitlines(keepends=True)[0] + '{"round": 1, "mea')
+    def timeless(rows):
+        return [{k: v for k, v in r.items() if k != "seconds"} for r in rows]
+
+    assert timeless(small_iteration(tmp_path / "it", resume=True).run(1)) == timeless(first)
+    assert timeless(_rows_of((tmp_path / "it" / "rounds.jsonl").read_text())) == timeless(_rows_of(written))
+    (tmp_path / "it" / "settings.json").unlink()  # rounds without their settings cannot be matched to any
+    with pytest.raises(InputError, match="no settings.json"):
+        small_iteration(tmp_path / "it", resume=True).run(1)
+
+
+def test_an_iteration_folder_moves_and_is_held_while_it_runs(tmp_path):
+    first = small_iteration(tmp_path / "here").run(0)
+    (tmp_path / "here").rename(tmp_path / "there")  # paths inside are relative to the folder
+    rows = small_iteration(tmp_path / "there", resume=True).run(1)
+    assert rows[0] == first[0] and [r["round"] for r in rows] == [0, 1]
+    with locked_folder(tmp_path / "there", "test"), pytest.raises(InputError, match="in use"):
+        small_iteration(tmp_path / "there", resume=True).run(1)
 
 
 def test_the_learning_curve_draws_its_points(tmp_path, monkeypatch, capsys):
