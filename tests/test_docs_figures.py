@@ -19,7 +19,10 @@ def readme_row(label: str) -> str:
 def test_the_front_pages_demo_table_is_what_firesim_demo_prints(tmp_path):
     from firesim.learning.experiments import paper_demo
 
-    summary = paper_demo(tmp_path, trials=100, ticks=500, seed=2010, workers=2).summary
+    demo = paper_demo(tmp_path, trials=100, ticks=500, seed=2010, workers=2)
+    summary, iterated = demo.summary, demo.iterated
+    assert f"**{iterated['wins']}** (loses {iterated['losses']})" in readme_row("iterated beats default (same trials)")
+    assert f"**{iterated['mean_policy']:.0%}**" in readme_row("mean value remaining, iterated")
     assert f"**{summary['wins']}** (loses {summary['losses']})" in readme_row("learned beats default")
     assert f"**{summary['mean_policy']:.0%}**" in readme_row("mean value remaining, learned")
     assert f"**{summary['mean_baseline']:.0%}**" in readme_row("mean value remaining, default")

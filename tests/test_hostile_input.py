@@ -467,6 +467,7 @@ def test_an_output_on_a_read_only_disk_is_refused_before_any_work(argv, why, tmp
     # As root the folder's mode would not stop a write, so the system's answers are what is simulated.
     import plumbing.commands as commands
 
+    monkeypatch.chdir(tmp_path)  # short names, so that the refusal shows them whole
     out = tmp_path / "locked"
     out.mkdir()
     real_access, real_statvfs = os.access, os.statvfs
@@ -479,8 +480,8 @@ def test_an_output_on_a_read_only_disk_is_refused_before_any_work(argv, why, tmp
 
     monkeypatch.setattr(commands.os, "statvfs", Flags)
     monkeypatch.setattr("firesim.learning.training.train_policy", lambda *a, **k: pytest.fail("trained first"))
-    line = _one_line_refusal(_run(firesim_main, [a.format(out=out, policy="iterated") for a in argv]), capsys)
-    assert str(out) in line and ("read-only" in line if why == "read-only" else "not writable" in line)
+    line = _one_line_refusal(_run(firesim_main, [a.format(out="locked", policy="iterated") for a in argv]), capsys)
+    assert "'locked" in line and ("read-only" in line if why == "read-only" else "not writable" in line)
     assert list(out.iterdir()) == []
 
 
@@ -573,6 +574,6 @@ def test_a_learning_curve_verifies_its_points_and_is_held_while_it_runs(tmp_path
         assert str(policy) in line and "changed" in line
     policy.write_bytes(kept)
     assert firesim_main(argv + ["--resume"]) == 0
-    _one_line_refusal(firesim_main(argv[:5] + ["3", "--resume", "--quiet"]), capsys)  # other settings
+    assert "other settings" in _one_line_refusal(firesim_main(argv[:4] + ["3", "--resume", "--quiet"]), capsys)
     with locked_folder(tmp_path / "lc", "test"):
         assert "in use" in _one_line_refusal(firesim_main(argv + ["--resume"]), capsys)

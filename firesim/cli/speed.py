@@ -89,6 +89,33 @@ def vector_env_speed(num_envs: int, steps: int = 200) -> dict:
             "reset_s": reset_s}
 
 
+def cartpole_speeds(num_envs: int = 64, steps: int = 300, seconds: float = 2.0) -> dict:
+    """The reference in the same run: Gymnasium's CartPole-v1 under random actions, one env
+    (unwrapped: its step alone) and a sync vector env of `num_envs`."""
+    import gymnasium
+
+    env = gymnasium.make("CartPole-v1").unwrapped
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    count, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        for _ in range(1000):
+            _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+            count += 1
+            if terminated or truncated:
+                env.reset()
+    single = count / (time.perf_counter() - start)
+    venv = gymnasium.make_vec("CartPole-v1", num_envs=num_envs, vectorization_mode="sync")
+    venv.reset(seed=0)
+    venv.action_space.seed(0)
+    actions = [venv.action_space.sample() for _ in range(steps)]
+    start = time.perf_counter()
+    for action in actions:
+        venv.step(action)
+    return {"cartpole_steps_per_s": single,
+            "cartpole_vector_steps_per_s": num_envs * steps / (time.perf_counter() - start)}
+
+
 def expert_episode_seconds(seeds: range = range(100, 105)) -> float:
     """Mean wall time of one 500-tick expert episode in the paper scenario (after a warm-up)."""
     warm = make_simulation(0, replace(SimConfig(), ticks=20), policy=Expert())
@@ -202,6 +229,12 @@ def _core_speeds(result: dict, say: Callable[[str], None]) -> None:
     for entry in result["vector_env_steps_per_s"]:
         say(f"  Gymnasium vector env of {entry['num_envs']}: {entry['env_steps_per_s']:,.0f} env-steps/s "
             f"(reset {entry['reset_s']:.1f} s)")
+    result.update(cartpole_speeds())
+    fire64 = result["vector_env_steps_per_s"][0]["env_steps_per_s"]
+    say(f"  reference, Gymnasium CartPole-v1: {result['cartpole_steps_per_s']:,.0f} steps/s (one env; the paper "
+        f"episode's tick at {result['ticks_per_s'] / result['cartpole_steps_per_s']:.2f}x), sync vector env of 64: "
+        f"{result['cartpole_vector_steps_per_s']:,.0f} env-steps/s (the fire env at "
+        f"{fire64 / result['cartpole_vector_steps_per_s']:.2f}x)")
     result["expert_episode_s"] = expert_episode_seconds()
     say(f"  expert episode (500 ticks): {result['expert_episode_s']:.2f} s")
 

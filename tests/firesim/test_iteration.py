@@ -239,3 +239,15 @@ def test_idle_states_are_labelled_by_the_coverage_teacher(learned):
     assert all(len(set(label["allocation"])) == len(label["allocation"]) for label in labels)
     demos = demonstrations_of(rows, 1)
     assert len(demos) == len(labels) and all("coverage" in d.note for d in demos)
+
+
+def test_an_iteration_on_a_dask_cluster_makes_the_same_rounds_to_the_byte(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    settings = IterationSettings(label_episodes=3, labels_per_episode=2, label_every=30, evaluation_trials=4,
+                                 planner_trials=1, iterations=50, refine_iterations=20, planner=QUICK)
+    Iteration(tmp_path / "local", 5, settings, workers=1).run(1)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster:
+        Iteration(tmp_path / "dask", 5, settings, executor="dask", scheduler=cluster.scheduler_address).run(1)
+    for k, name in ((0, "policy.yaml"), (1, "demos.yaml"), (1, "policy.yaml")):
+        assert (tmp_path / "dask" / f"round_{k}" / name).read_bytes() == \
+                (tmp_path / "local" / f"round_{k}" / name).read_bytes(), (k, name)
