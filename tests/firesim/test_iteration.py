@@ -246,7 +246,8 @@ def test_an_iteration_on_a_dask_cluster_makes_the_same_rounds_to_the_byte(tmp_pa
     settings = IterationSettings(label_episodes=3, labels_per_episode=2, label_every=30, evaluation_trials=4,
                                  planner_trials=1, iterations=50, refine_iterations=20, planner=QUICK)
     Iteration(tmp_path / "local", 5, settings, workers=1).run(1)
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster:
+    cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None)
+    with cluster:
         Iteration(tmp_path / "dask", 5, settings, executor="dask", scheduler=cluster.scheduler_address).run(1)
     for k, name in ((0, "policy.yaml"), (1, "demos.yaml"), (1, "policy.yaml")):
         assert (tmp_path / "dask" / f"round_{k}" / name).read_bytes() == \
