@@ -43,29 +43,34 @@ def record_game(path: Path, advantages: np.ndarray, ours: tuple, theirs: tuple, 
     and write it to `path`; returns the score the physics counted (the outcome's)."""
     stream = rr.RecordingStream("strategy_game", make_default=False, make_thread_default=False)
     file = RecordingFile(stream, path, blueprint())  # written beside, renamed when whole
-    lanes = [LANE_GAP * (k + 1) for k in range(len(advantages))]
-    log_field(stream, advantages, lanes, names)
-    space = pymunk.Space()
-    agents = place_agents(space, ours, theirs, lanes)
-    log_placements(stream, placements, len(advantages), names[0])
-    stream.log("game/events", rr.TextLog(f"{names[0]}: offense {list(map(int, ours[0]))}, defense "
-                                         f"{list(map(int, ours[1]))}; {names[1]}: offense {list(map(int, theirs[0]))}, "
-                                         f"defense {list(map(int, theirs[1]))}"), static=True)
-    plans = {key: list(results) for key, results in outcome.matchups.items()}
-    points = [0, 0]
-    for tick in range(40):
-        stream.set_time("tick", sequence=tick)
-        for body, team, _, role in agents:
-            if role == "offense":
-                body.velocity = (SPEED * (1 if team == 0 else -1), 0.0)
-        space.step(1.0)
-        for team in (0, 1):
-            for k in range(len(lanes)):
-                resolve_passage(stream, space, agents, plans, points, team, k, names)
-        for body, team, k, role in agents:
-            if role == "offense" and guards_ahead(agents, body, team, k):
-                body.velocity = (0.0, 0.0)
-        log_tick(stream, agents, points, names)
+    try:
+        lanes = [LANE_GAP * (k + 1) for k in range(len(advantages))]
+        log_field(stream, advantages, lanes, names)
+        space = pymunk.Space()
+        agents = place_agents(space, ours, theirs, lanes)
+        log_placements(stream, placements, len(advantages), names[0])
+        stream.log("game/events", rr.TextLog(f"{names[0]}: offense {list(map(int, ours[0]))}, defense "
+                                             f"{list(map(int, ours[1]))}; {names[1]}: offense "
+                                             f"{list(map(int, theirs[0]))}, defense {list(map(int, theirs[1]))}"),
+                   static=True)
+        plans = {key: list(results) for key, results in outcome.matchups.items()}
+        points = [0, 0]
+        for tick in range(40):
+            stream.set_time("tick", sequence=tick)
+            for body, team, _, role in agents:
+                if role == "offense":
+                    body.velocity = (SPEED * (1 if team == 0 else -1), 0.0)
+            space.step(1.0)
+            for team in (0, 1):
+                for k in range(len(lanes)):
+                    resolve_passage(stream, space, agents, plans, points, team, k, names)
+            for body, team, k, role in agents:
+                if role == "offense" and guards_ahead(agents, body, team, k):
+                    body.velocity = (0.0, 0.0)
+            log_tick(stream, agents, points, names)
+    except BaseException:
+        file.abandon()  # what was at the path stays
+        raise
     file.finish()
     return points[0] - points[1]
 
