@@ -178,7 +178,10 @@ class Iteration:
 
     def run(self, rounds: int) -> list[dict]:
         """Run (or finish) rounds 0..`rounds`; the folder is held while they run, so a second
-        iteration on it is refused, and what it holds is verified before it is used."""
+        iteration on it is refused, and what it holds is verified before it is used. A scheduler
+        is reached first, so one that cannot be leaves nothing behind."""
+        if self.scheduler is not None:
+            TrialRunner(self.executor, 1, self.scheduler).close()  # a SchedulerError if unreachable
         with locked_folder(self.out, "iteration"):
             self._open_folder()
             for k in range(rounds + 1):
@@ -204,7 +207,8 @@ class Iteration:
         self.rows = _read_rounds(self.rounds_path, self.settings.evaluation_trials)
         for row in self.rows:
             self._verify(row)
-        atomic_write_text(self.rounds_path, "".join(strict_json(r) + "\n" for r in self.rows))
+        if self.rounds_path.exists():
+            atomic_write_text(self.rounds_path, "".join(strict_json(r) + "\n" for r in self.rows))
 
     def _verify(self, row: dict) -> None:
         """A stored round must be what its folder's trials say (a hand-edited row is refused)."""

@@ -252,3 +252,10 @@ def test_an_iteration_on_a_dask_cluster_makes_the_same_rounds_to_the_byte(tmp_pa
     for k, name in ((0, "policy.yaml"), (1, "demos.yaml"), (1, "policy.yaml")):
         assert (tmp_path / "dask" / f"round_{k}" / name).read_bytes() == \
                 (tmp_path / "local" / f"round_{k}" / name).read_bytes(), (k, name)
+
+
+def test_an_iteration_whose_scheduler_cannot_be_reached_leaves_nothing(tmp_path):
+    pytest.importorskip("dask.distributed")
+    with pytest.raises(InputError, match="scheduler address"):
+        Iteration(tmp_path / "it", 5, IterationSettings(), executor="dask", scheduler="notanaddress").run(1)
+    assert not (tmp_path / "it").exists()
