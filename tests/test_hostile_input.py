@@ -518,24 +518,36 @@ def _scribble(n: int, seed: int) -> list:
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(n=st.integers(60, 3000), seed=st.integers(0, 2**16))
-def test_a_footprint_too_tangled_to_repair_is_refused_within_a_second(tmp_path, n, seed):
+def test_a_footprint_too_tangled_to_repair_is_refused_before_the_repair(tmp_path, n, seed):
+    # GEOS's repair is what takes minutes (and no signal reaches it): it must never start.
+    import shapely
+
     from firesim.world import geometry
 
     ring = _scribble(n, seed)
     path = tmp_path / "tangle.yaml"
     path.write_text(yaml.safe_dump({"version": 1, "size": [300, 300],
                                     "buildings": [{"id": "knot", "polygon": ring}]}))
-    start = time.perf_counter()
-    with pytest.raises(InputError, match="cross each other more than") as error:
-        load_world(path)
-    assert time.perf_counter() - start < 1.0 and "buildings[0]" in str(error.value)
+    real = shapely.make_valid
+    shapely.make_valid = lambda *a, **k: pytest.fail("repaired first")
+    try:
+        with pytest.raises(InputError, match="cross each other more than") as error:
+            load_world(path)
+    finally:
+        shapely.make_valid = real
+    assert "buildings[0]" in str(error.value)
     assert geometry.self_crossings(geometry.polygon(ring), geometry.MAX_CROSSINGS) > geometry.MAX_CROSSINGS
 
 
 @pytest.mark.parametrize("vertices, where", [(5_001, "one footprint"), (100_000, "one footprint"),
                                              (2_600, "the world")])
-def test_footprints_over_their_vertex_budget_are_refused_before_geometry(tmp_path, vertices, where):
+def test_footprints_over_their_vertex_budget_are_refused_before_geometry(tmp_path, vertices, where, monkeypatch):
+    import shapely
+
     from firesim.world import geometry
+
+    monkeypatch.setattr(shapely, "make_valid", lambda *a, **k: pytest.fail("repaired first"))
+    monkeypatch.setattr(geometry, "convex_pieces", lambda *a, **k: pytest.fail("triangulated first"))
 
     angles = np.linspace(0, 2 * np.pi, vertices, endpoint=False)
     ring = np.c_[8.5 + 0.0004 * np.cos(angles), 47.3 + 0.0004 * np.sin(angles)].tolist()
@@ -545,10 +557,9 @@ def test_footprints_over_their_vertex_budget_are_refused_before_geometry(tmp_pat
                 for i in range(copies)]
     path = tmp_path / "town.geojson"
     path.write_text(json.dumps({"type": "FeatureCollection", "features": features}))
-    start = time.perf_counter()
     with pytest.raises(InputError, match="vertices") as error:
         load_world(path)
-    assert time.perf_counter() - start < 5.0 and str(path) in str(error.value)
+    assert str(path) in str(error.value)
     assert vertices > geometry.MAX_VERTICES or copies * vertices > geometry.MAX_WORLD_VERTICES
 
 
