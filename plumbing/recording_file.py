@@ -30,14 +30,14 @@ _wedged = False  # a sink could not be drained: leave at exit without waiting fo
 class RecordingFile:
     """The part file a stream saves to, and the file it becomes on `finish`."""
 
-    def __init__(self, stream: rr.RecordingStream, path: str | Path, blueprint=None, expected_bytes: int = 0) -> None:
+    def __init__(self, stream: rr.RecordingStream, path: str | Path, blueprint=None) -> None:
         self.final = Path(path)
         self.part = self.final.with_name(f".{self.final.name}.part")
         self.stream = stream
         self.failure: InputError | None = None  # why the file was given up, once it was
         try:
             self.final.parent.mkdir(parents=True, exist_ok=True)
-            self._check_space(expected_bytes)
+            self._check_room()
             with open(self.part, "wb"):  # the OS's refusals (read-only, too long, a loop) surface here
                 pass
             stream.save(str(self.part), default_blueprint=blueprint)
@@ -59,12 +59,13 @@ class RecordingFile:
             raise self.abandon(InputError(f"{short_path(self.final)}: its disk is nearly full ({free / 2**20:,.1f} MiB "
                                           f"left; a recording stops below {MIN_FREE / 2**20:g} MiB)"))
 
-    def _check_space(self, expected_bytes: int) -> None:
+    def _check_room(self) -> None:
+        """Before the first byte: the disk must have MIN_FREE to spare."""
         free = shutil.disk_usage(self.final.parent).free
-        if free < MIN_FREE + expected_bytes:
+        if free < MIN_FREE:
             raise self.abandon(InputError(f"{short_path(self.final)}: the recording needs at least "
-                                          f"{(MIN_FREE + expected_bytes) / 2**20:,.0f} MiB free on its disk, "
-                                          f"{free / 2**20:,.1f} MiB are left"))
+                                          f"{MIN_FREE / 2**20:,.0f} MiB free on its disk, {free / 2**20:,.1f} MiB "
+                                          "are left"))
 
     def finish(self) -> None:
         """Write out what the stream holds and put the file in its place."""

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import difflib
 import re
+from collections.abc import Callable
 from pathlib import Path
 
 from firesim.control.expert import Expert
@@ -108,10 +109,16 @@ def policy_file(spec: str) -> str | None:
     return path if bundled is None else str(bundled)
 
 
-def absolute(spec: str) -> str:
-    """The name with its file made absolute (workers may run elsewhere)."""
+def with_file(spec: str, place: Callable[[Path], str]) -> str:
+    """The name with its file's path replaced by `place(path)`; names without a file of their
+    own (default, expert, a bundled policy) are found the same way anywhere and stay as they are."""
     path = policy_file(spec)
     if path is None or bundled_policy_path(spec.removeprefix(PLANNER)) is not None:
-        return spec  # a bundled name is found the same way wherever a worker runs
+        return spec
     prefix = next((p for p in (PLANNER, RL_PREFIX) if spec.startswith(p)), "")
-    return prefix + str(Path(path).resolve())
+    return prefix + place(Path(path))
+
+
+def absolute(spec: str) -> str:
+    """The name with its file made absolute (workers may run elsewhere)."""
+    return with_file(spec, lambda path: str(path.resolve()))

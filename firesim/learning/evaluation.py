@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from firesim.control.episode import controller_for, make_simulation
-from firesim.control.names import PLANNER, policy_file, resolve_policy
+from firesim.control.names import PLANNER, policy_file, resolve_policy, with_file
 from firesim.control.planner import PlannerSettings, RolloutPlanner
 from firesim.core.batch import run_batch
 from firesim.core.environment import EpisodeSeeds, Layout, SimConfig, WorldModel
@@ -117,11 +117,7 @@ def portable(name: str, out: Path) -> str:
     """A policy's name as a folder stores it: a file relative to the folder, so that a folder
     moved together with its policies (as `firesim iterate`'s rounds are) still resumes; the
     digests say whether the file is the same."""
-    path = policy_file(name)
-    if path is None:
-        return name
-    prefix = name[:len(name) - len(path)]
-    return prefix + os.path.relpath(Path(path).resolve(), Path(out).resolve())
+    return with_file(name, lambda path: os.path.relpath(path.resolve(), Path(out).resolve()))
 
 
 def policy_digests(spec: FireTrialSpec) -> dict[str, str]:

@@ -173,3 +173,13 @@ def test_a_batch_on_dask_survives_a_killed_worker_with_every_trial_once(tmp_path
     compare(spec, 24, 11, tmp_path / "local", workers=1)
     assert rows_of(tmp_path / "cluster") == rows_of(tmp_path / "local")
     assert len(rows_of(tmp_path / "cluster")) == 24
+
+
+def test_a_folder_stores_policy_files_relative_to_itself_and_names_as_they_are(tmp_path):
+    from firesim.learning.evaluation import portable
+
+    out = tmp_path / "results"
+    assert portable(f"planner:{tmp_path / 'p.yaml'}", out) == "planner:../p.yaml"
+    assert portable(str(out / "round_1" / "policy.yaml"), out) == "round_1/policy.yaml"
+    for name in ("default", "expert", "iterated", "planner:iterated"):
+        assert portable(name, out) == name
