@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 import yaml
+from numba import njit
 
 from learner.policy import POLICY_VERSION
 from learner.protocol import Features, feature_matrix
@@ -146,9 +147,23 @@ class BoostedPolicy:
     def bias(self, features: Features) -> np.ndarray:
         values = feature_matrix(features, self.feature_names)
         total = values @ self.weights if self.weights is not None else np.zeros(len(values))
-        for tree in self.trees:
-            total += tree.predict(values)
+        if self.trees:
+            _add_trees(np.ascontiguousarray(values, dtype=np.float64), *self._forest(), total)
         return total
+
+    def _forest(self) -> tuple[np.ndarray, ...]:
+        """The trees end to end (children as absolute nodes), made again when the list changes."""
+        key = tuple(map(id, self.trees))
+        if getattr(self, "_forest_key", None) != key:
+            starts = np.cumsum([0] + [len(t.feature) for t in self.trees])
+            self._forest_arrays = (
+                starts[:-1].astype(np.int64), np.concatenate([t.feature for t in self.trees]).astype(np.int64),
+                np.concatenate([t.threshold for t in self.trees]).astype(np.float64),
+                np.concatenate([t.left + s for t, s in zip(self.trees, starts, strict=False)]).astype(np.int64),
+                np.concatenate([t.right + s for t, s in zip(self.trees, starts, strict=False)]).astype(np.int64),
+                np.concatenate([t.value for t in self.trees]).astype(np.float64))
+            self._forest_key = key
+        return self._forest_arrays
 
     def importance(self) -> dict[str, int]:
         """How many splits of the trees use each feature."""
@@ -262,3 +277,15 @@ def _whole(value: Any) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or not -2**31 <= value < 2**31:
         raise ValueError("expected whole numbers of at most 31 bits")
     return value
+
+
+@njit(cache=True, nogil=True)
+def _add_trees(x, roots, feature, threshold, left, right, value, total):  # pragma: no cover - compiled
+    """total[i] += each tree's output at row i, tree after tree (`RegressionTree.predict`'s
+    walk, so the sums are the same term by term)."""
+    for i in range(x.shape[0]):
+        for root in roots:
+            node = root
+            while feature[node] >= 0:
+                node = left[node] if x[i, feature[node]] <= threshold[node] else right[node]
+            total[i] += value[node]

@@ -11,7 +11,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from firesim.core import environment
-from firesim.core.environment import BatchState, Layout, WorldModel
+from firesim.core.environment import Arrays, BatchState, Layout, WorldModel
 
 
 def run_batch(layout: Layout, seeds: Sequence[int | np.random.SeedSequence], controllers: Sequence, ticks: int,
@@ -59,6 +59,10 @@ def regroup(pieces: Sequence[tuple[Layout, BatchState, int]]) -> tuple[Layout, B
             index[id(model)] = len(models)
             models.append(model)
     joined = Layout(models, [index[id(layout.model(e))] for layout, _, e in pieces])
+    return joined, _regrouped_state(pieces)
+
+
+def _regrouped_state(pieces: Sequence[tuple[Layout, BatchState, int]]) -> BatchState:
     parts: dict[str, list] = {name: [] for name in _PER_CELL + _PER_BUILDING + _PER_EPISODE + _STREAMS}
     for layout, state, e in pieces:
         for name in _PER_CELL:
@@ -70,4 +74,93 @@ def regroup(pieces: Sequence[tuple[Layout, BatchState, int]]) -> tuple[Layout, B
     values = {name: np.concatenate(parts[name]) for name in _PER_CELL + _PER_BUILDING}
     values |= {name: np.stack(parts[name]) for name in _PER_EPISODE}
     values |= {name: tuple(parts[name]) for name in _STREAMS}
-    return joined, BatchState(tick=pieces[0][1].tick, **values)
+    return BatchState(tick=pieces[0][1].tick, **values)
+
+
+# ------------------------------------------------------------------ replacing episodes in place
+
+# Static arrays of a layout, by how two layouts' arrays join: per element (world-relative
+# indices, end to end), per world, and offsets per world into another array.
+_PER_ELEMENT = ("relative_size", "first_cell", "cell_count", "centroid", "radius", "field_start", "building_of_cell",
+                "k_indptr", "k_indices", "k_weights", "moves", "neighbour", "nearest_passable", "centres", "near_ptr",
+                "near", "gap", "around_ptr", "around", "blur", "fields")
+_PER_WORLD = ("cols", "cell", "eager", "step_length")
+_OFFSETS_INTO = {"k_start": "k_indptr", "geo_start": "near_ptr", "k_data_start": "k_indices", "near_start": "near",
+                 "around_start": "around"}
+_STARTS = ("b_start", "c_start", "g_start")  # (W+1,) bounds
+
+
+class Growth:
+    """Buffers with room to spare behind a layout's per-element arrays, so the next layout's
+    worlds are appended after them rather than everything copied again; `used` is how much of
+    each buffer the newest layout made from them takes."""
+
+    def __init__(self, arrays: Arrays) -> None:
+        self.buffers = {}
+        for name in _PER_ELEMENT:
+            part = getattr(arrays, name)
+            self.buffers[name] = np.empty((max(2 * len(part), 16), *part.shape[1:]), dtype=part.dtype)
+            self.buffers[name][: len(part)] = part
+        self.used = {name: len(getattr(arrays, name)) for name in _PER_ELEMENT}
+
+    def extends(self, arrays: Arrays) -> bool:
+        """Whether these arrays are the newest made from the buffers (so appending keeps them valid)."""
+        return all(len(getattr(arrays, name)) == self.used[name]
+                   and np.shares_memory(getattr(arrays, name)[:1], self.buffers[name]) for name in _PER_ELEMENT
+                   if self.used[name])
+
+    def append(self, name: str, part: np.ndarray) -> np.ndarray:
+        """The buffer's used part with `part` after it (a view), the buffer doubled when full."""
+        used, buffer = self.used[name], self.buffers[name]
+        if used + len(part) > len(buffer):
+            grown = np.empty((2 * (used + len(part)), *buffer.shape[1:]), dtype=buffer.dtype)
+            grown[:used] = buffer[:used]
+            self.buffers[name] = buffer = grown
+        buffer[used:used + len(part)] = part
+        self.used[name] = used + len(part)
+        return buffer[: used + len(part)]
+
+
+def joined(first: Layout, second: Layout, world_of: np.ndarray) -> Layout:
+    """A layout of first's worlds, then second's, episode e playing world world_of[e] of that
+    list; second's static arrays are appended to first's (`Growth`), not everything rebuilt."""
+    models = first.models + second.models
+    if not (first.all_eager and second.all_eager):  # lazy fields grow in place (`Layout.ask`): build afresh
+        return Layout(models, world_of)
+    growth = first.growth if first.growth is not None and first.growth.extends(first.arrays) else Growth(first.arrays)
+    a, b = first.arrays, second.arrays
+    values = {}
+    for name in _PER_ELEMENT:
+        part = getattr(b, name)
+        if name == "field_start":  # absolute offsets into fields
+            part = np.where(part >= 0, part + len(a.fields), -1)
+        values[name] = growth.append(name, part)
+    for name in _PER_WORLD:
+        values[name] = np.concatenate([getattr(a, name), getattr(b, name)])
+    for name, into in _OFFSETS_INTO.items():
+        values[name] = np.concatenate([getattr(a, name), getattr(b, name) + len(getattr(a, into))])
+    for name in _STARTS:
+        values[name] = np.concatenate([getattr(a, name)[:-1], getattr(b, name) + getattr(a, name)[-1]])
+    layout = Layout(models, world_of, arrays=Arrays(**values))
+    layout.growth = growth
+    return layout
+
+
+def replaced(layout: Layout, state: BatchState, slots: np.ndarray, fresh_layout: Layout,
+             fresh_state: BatchState) -> tuple[Layout, BatchState]:
+    """The batch with the episodes in `slots` replaced by fresh_layout's (in order), the others
+    carrying on: `regroup`, but the fresh worlds appended to the batch's static arrays. Worlds
+    no episode plays any more stay until they outnumber the live ones, then the batch is
+    rebuilt of the live ones alone."""
+    n = layout.n_episodes
+    if fresh_layout.n_episodes != len(slots):
+        raise ValueError(f"{len(slots)} slots to replace, but {fresh_layout.n_episodes} fresh episodes")
+    fresh = dict(zip(slots.tolist(), range(len(slots)), strict=True))
+    pieces = [(fresh_layout, fresh_state, fresh[i]) if i in fresh else (layout, state, i) for i in range(n)]
+    live = len(set(layout.world_of[np.setdiff1d(np.arange(n), slots)].tolist())) + len(fresh_layout.models)
+    if len(layout.models) + len(fresh_layout.models) > 2 * live + 8:
+        return regroup(pieces)
+    world_of = layout.world_of.copy()
+    world_of[slots] = len(layout.models) + fresh_layout.world_of
+    joined_layout = joined(layout, fresh_layout, world_of)
+    return joined_layout, _regrouped_state(pieces)

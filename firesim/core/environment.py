@@ -15,16 +15,17 @@ its own.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
+from firesim.core import chipmunk
 from firesim.core import fire as firemodel
 from firesim.core.features import WorldGeometry, world_geometry
 from firesim.core.navigation import NavigationFields, next_waypoint
-from firesim.core.physics import ResponderPhysics, static_pieces
+from firesim.core.physics import ResponderPhysics, handles, static_pieces
 from firesim.world.grid import DEFAULT_CELL, Grid, cell_of, rasterise
 from firesim.world.town import World, WorldError
 from market import UNASSIGNED
@@ -183,7 +184,9 @@ class Layout:
     sharing a world never changes an episode.
     """
 
-    def __init__(self, models: Sequence[WorldModel], world_of: Sequence[int] | None = None) -> None:
+    def __init__(self, models: Sequence[WorldModel], world_of: Sequence[int] | None = None,
+                 arrays: Arrays | None = None) -> None:
+        """arrays: the worlds' static arrays already joined (`batch.replaced`), else built here."""
         self.models = list(models)
         if not self.models:
             raise ValueError("a batch needs at least one world")
@@ -197,13 +200,15 @@ class Layout:
         # world's fields in place; a batch of several keeps them end to end in one array.
         self._shares_fields = len(self.models) == 1
         self._field_parts = [m.navigation.fields[: m.navigation.known * m.grid.n_cells] for m in self.models]
-        self.arrays = _batch_arrays(self.models, self._field_parts, self._shares_fields)
+        self.arrays = _batch_arrays(self.models, self._field_parts, self._shares_fields) if arrays is None else arrays
+        self.growth = None  # the buffers `batch.replaced` appends to, when it made this layout
         self._fields_used = self.arrays.fields.size
         episode_sizes = [sizes[w] for w in self.world_of]
         self.episode_b_start = _starts(episode_sizes)
         self.episode_c_start = _starts([cells[w] for w in self.world_of])
         self.all_eager = bool(self.arrays.eager.all())
         self.episodes = np.arange(self.n_episodes)
+        self.cell_slices = [self.cells(e) for e in range(self.n_episodes)]
         self.fire_constants = firemodel.update_constants(self.config.fire, self.config.dt)  # as the kernels take them
 
     @property
@@ -329,6 +334,12 @@ class BatchState:
     aftershock_rngs: tuple[np.random.Generator, ...]
     bodies: tuple[ResponderPhysics, ...]
 
+    def evolved(self, **changes) -> BatchState:
+        """`dataclasses.replace`, without its checks: the next tick's state, made every tick."""
+        state = object.__new__(BatchState)
+        state.__dict__.update(self.__dict__, **changes)
+        return state
+
     def copy(self) -> BatchState:
         """An independent state to branch from (generators and pymunk spaces copied)."""
         import copy
@@ -378,38 +389,100 @@ def step(layout: Layout, state: BatchState, targets: np.ndarray) -> BatchState:
             heading[e] &= state.burning[layout.buildings(e)][np.maximum(targets[e], 0)]
             layout.ask(state, e, targets[e][heading[e]])
         arrays = layout.arrays
-    positions = state.positions.copy()
-    velocities = np.zeros(positions.shape)
-    arrived = np.zeros(targets.shape, dtype=bool)
-    resting = state.resting.copy()
-    sub_dt = config.dt / config.substeps
-    for _ in range(config.substeps):
-        _steer(arrays, layout.world_of, positions, targets, heading, config.agent_speed, velocities, arrived)
-        still = ~velocities.any(axis=(1, 2))
-        before = positions.copy()
-        # A space whose bodies were all told to stand and did not move in its last step is at a
-        # fixed point (no contact pushes anything): it is not stepped again while they stand, so
-        # responders at work cost nothing. The rule reads only the episode, never its batch.
-        for e in np.flatnonzero(~(still & resting)):
-            positions[e] = state.bodies[e].step(velocities[e], sub_dt)
-        resting = still & (resting | (positions == before).all(axis=(1, 2)))
-    working = heading & arrived
+    draws = np.empty(state.fuel.size)
+    for rng, cells in zip(state.fire_rngs, layout.cell_slices, strict=True):  # one draw per cell every tick
+        rng.random(out=draws[cells])                                          # keeps paired runs aligned
+    positions, resting = state.positions.copy(), state.resting.copy()
+    velocities, arrived = np.empty(positions.shape), np.zeros(targets.shape, dtype=bool)
+    working = np.empty(targets.shape, dtype=bool)
     fuel, intensity = np.empty_like(state.fuel), np.empty_like(state.intensity)
     health, burning = np.empty_like(state.health), np.empty_like(state.burning)
-    draws = np.empty(state.fuel.size)
-    for e, rng in enumerate(state.fire_rngs):  # one draw per cell every tick keeps paired runs aligned
-        rng.random(out=draws[layout.cells(e)])
-    _burn(arrays, layout.world_of, layout.episode_c_start, layout.episode_b_start, episodes, state.fuel,
-          state.intensity, draws, targets, working, config.fire.suppression,
-          layout.fire_constants, fuel, intensity, health, burning)
+    sub_dt, where = config.dt / config.substeps, handles(state.bodies)
+    if where.spaces is not None:  # the whole tick in one compiled call
+        _tick(arrays, layout.world_of, positions, targets, heading, config.agent_speed, velocities, arrived, resting,
+              config.substeps, sub_dt, where.spaces, where.bodies, *chipmunk.LAYOUT, layout.episode_c_start,
+              layout.episode_b_start, episodes, state.fuel, state.intensity, draws, working, config.fire.suppression,
+              layout.fire_constants, fuel, intensity, health, burning)
+    else:
+        resting = _move_through_pymunk(layout, arrays, state.bodies, positions, targets, heading, velocities,
+                                       arrived, resting)
+        np.logical_and(heading, arrived, out=working)
+        _burn(arrays, layout.world_of, layout.episode_c_start, layout.episode_b_start, episodes, state.fuel,
+              state.intensity, draws, targets, working, config.fire.suppression,
+              layout.fire_constants, fuel, intensity, health, burning)
     rate, none = config.fire.aftershock_rate * config.dt, np.empty(0, dtype=np.int64)
     counts = [rng.poisson(rate) for rng in state.aftershock_rngs]
     struck = tuple(_aftershocks(layout, e, count, state.aftershock_rngs[e], fuel, intensity, burning) if count else none
                    for e, count in enumerate(counts))
-    return replace(state, tick=state.tick + 1, fuel=fuel, intensity=intensity, health=health, burning=burning,
+    return state.evolved(tick=state.tick + 1, fuel=fuel, intensity=intensity, health=health, burning=burning,
                    positions=positions, targets=targets, working=working, resting=resting,
                    previous_burning=state.burning, previous_health=state.health, previous_targets=state.targets,
                    struck=struck)
+
+
+def _move_through_pymunk(layout: Layout, arrays: Arrays, bodies: tuple[ResponderPhysics, ...], positions: np.ndarray,
+                         targets: np.ndarray, heading: np.ndarray, velocities: np.ndarray, arrived: np.ndarray,
+                         resting: np.ndarray) -> np.ndarray:
+    """`_move`, stepping each space through pymunk's API (where `chipmunk` cannot); returns `resting`."""
+    config = layout.config
+    for _ in range(config.substeps):
+        _steer(arrays, layout.world_of, positions, targets, heading, config.agent_speed, velocities, arrived)
+        still = ~velocities.any(axis=(1, 2))
+        before = positions.copy()
+        for e in np.flatnonzero(~(still & resting)):
+            positions[e] = bodies[e].step(velocities[e], config.dt / config.substeps)
+        resting = still & (resting | (positions == before).all(axis=(1, 2)))
+    return resting
+
+
+@njit(cache=True, nogil=True)
+def _tick(arrays, world_of, positions, targets, heading, speed, velocities, arrived, resting, substeps, sub_dt,
+          spaces, bodies, position_at, velocity_at, space_step, episode_c_start, episode_b_start, episodes, fuel,
+          intensity, draws, working, suppression_per_crew, constants, new_fuel, new_intensity, health,
+          burning):  # pragma: no cover - compiled
+    """The responders' substeps (`_move`), then the fire (`_burn`) with the crews at work."""
+    _move(arrays, world_of, positions, targets, heading, speed, velocities, arrived, resting, substeps, sub_dt,
+          spaces, bodies, position_at, velocity_at, space_step)
+    for e in range(targets.shape[0]):
+        for a in range(targets.shape[1]):
+            working[e, a] = heading[e, a] and arrived[e, a]
+    _burn(arrays, world_of, episode_c_start, episode_b_start, episodes, fuel, intensity, draws, targets, working,
+          suppression_per_crew, constants, new_fuel, new_intensity, health, burning)
+
+
+@njit(cache=True, nogil=True)
+def _move(arrays, world_of, positions, targets, heading, speed, velocities, arrived, resting, substeps, sub_dt,
+          spaces, bodies, position_at, velocity_at, space_step):  # pragma: no cover - compiled
+    """The responders' substeps: steered down their fields, moved by pymunk (every space stepped
+    through `chipmunk.step_spaces`); `positions` and `resting` updated in place, `arrived` set
+    for the responders on their target's ring.
+
+    A space whose bodies were all told to stand and did not move in its last step is at a
+    fixed point (no contact pushes anything): it is not stepped again while they stand, so
+    responders at work cost nothing. The rule reads only the episode, never its batch.
+    """
+    n_episodes, n_agents = targets.shape
+    before = np.empty_like(positions)
+    moving = np.empty(n_episodes, dtype=np.int64)
+    still = np.empty(n_episodes, dtype=np.bool_)
+    for _ in range(substeps):
+        _steer(arrays, world_of, positions, targets, heading, speed, velocities, arrived)
+        before[:] = positions
+        count = 0
+        for e in range(n_episodes):
+            still[e] = True
+            for a in range(n_agents):
+                still[e] = still[e] and velocities[e, a, 0] == 0.0 and velocities[e, a, 1] == 0.0
+            if not (still[e] and resting[e]):
+                moving[count] = e
+                count += 1
+        chipmunk.step_spaces(moving[:count], spaces, bodies, velocities, positions, sub_dt, position_at, velocity_at,
+                             space_step)
+        for e in range(n_episodes):  # resting: still, and at rest already or not moved by this step
+            unmoved = True
+            for a in range(n_agents):
+                unmoved = unmoved and positions[e, a, 0] == before[e, a, 0] and positions[e, a, 1] == before[e, a, 1]
+            resting[e] = still[e] and (resting[e] or unmoved)
 
 
 def value_remaining(layout: Layout, state: BatchState, episode: int) -> float:

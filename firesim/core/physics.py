@@ -13,6 +13,7 @@ import numpy as np
 import pymunk
 from pymunk import batch
 
+from firesim.core import chipmunk
 from firesim.world.town import World
 
 _AGENT, _WALL = 1, 2
@@ -51,6 +52,7 @@ class ResponderPhysics:
             self.space.add(body, shape)
             self.bodies.append(body)
         self._channel = _BatchChannel(self.space, self.bodies)
+        self.addresses = _addresses(self.space, self.bodies)
 
     def positions(self) -> np.ndarray:
         return self._channel.positions().copy()
@@ -67,6 +69,7 @@ class ResponderPhysics:
         clone.space = self.space.copy()
         clone.bodies = list(clone.space.bodies)
         clone._channel = _BatchChannel(clone.space, clone.bodies)
+        clone.addresses = _addresses(clone.space, clone.bodies)
         return clone
 
     def step(self, velocities: np.ndarray, dt: float) -> np.ndarray:
@@ -135,6 +138,42 @@ class _BatchChannel:
             for body, (vx, vy) in zip(self.bodies, velocities.tolist(), strict=True):
                 body.velocity = (vx, vy)
             self.space.step(dt)
+
+
+def _addresses(space: pymunk.Space, bodies: list[pymunk.Body]) -> tuple[int, list[int]] | None:
+    """The space's and its bodies' addresses, for stepping from compiled code (`chipmunk`), or
+    None where that is not possible."""
+    if chipmunk.LAYOUT is None or not chipmunk.sleepless(space):
+        return None
+    return chipmunk.address(space._space), [chipmunk.address(body._body) for body in bodies]
+
+
+class Handles:
+    """Where a batch's spaces and bodies live, for `chipmunk.step_spaces` (None: step through pymunk)."""
+
+    def __init__(self, bodies: tuple[ResponderPhysics, ...]) -> None:
+        self.of = bodies  # kept, so the tuple's identity is not reused while this is cached
+        found = [b.addresses for b in bodies]
+        if any(f is None for f in found):
+            self.spaces = self.bodies = None
+        else:
+            self.spaces = np.array([f[0] for f in found], dtype=np.intp)
+            self.bodies = np.array([f[1] for f in found], dtype=np.intp).reshape(len(bodies), -1)
+
+
+_HANDLES: list[Handles] = []
+
+
+def handles(bodies: tuple[ResponderPhysics, ...]) -> Handles:
+    """The addresses of these spaces, kept for the last few batches asked (a state's bodies
+    stay the same tuple from tick to tick)."""
+    for known in _HANDLES:
+        if known.of is bodies:
+            return known
+    made = Handles(bodies)
+    _HANDLES.insert(0, made)
+    del _HANDLES[4:]
+    return made
 
 
 def _batched(ffi, lib, fields: batch.BodyFields, capacity: int):

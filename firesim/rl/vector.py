@@ -22,7 +22,7 @@ from gymnasium.vector.utils import batch_space
 
 from firesim.control.observation import Observer, observation_bounds, state_bounds, team_state
 from firesim.core import environment
-from firesim.core.batch import regroup
+from firesim.core.batch import replaced
 from firesim.core.environment import Layout
 from firesim.core.limits import LIMITS
 from firesim.rl.settings import EnvSettings, checked_seed, next_seed
@@ -161,10 +161,7 @@ class FireVectorEnv(VectorEnv):
         """Replace the episodes in these slots by fresh ones (next-step autoreset)."""
         seeds = [next_seed(self._streams[i]) for i in slots]
         layout, state = self._fresh(seeds)
-        fresh = dict(zip(slots.tolist(), range(len(slots)), strict=True))
-        pieces = [(layout, state, fresh[i]) if i in fresh else (self.layout, self.state, i)
-                  for i in range(self.num_envs)]
-        self.layout, self.state = regroup(pieces)
+        self.layout, self.state = replaced(self.layout, self.state, slots, layout, state)
         self.seeds_played[slots] = seeds
         self.episode_ids[slots] += 1
         self._ticks[slots] = 0

@@ -19,7 +19,7 @@ from firesim.control.observation import (
     observation_size,
 )
 from firesim.core import environment
-from firesim.core.batch import regroup
+from firesim.core.batch import regroup, replaced
 from firesim.core.environment import Layout, SimConfig, WorldModel
 from firesim.core.features import FEATURE_NAMES, TaskFeatures
 from firesim.core.fire import FireParams
@@ -259,3 +259,44 @@ def test_vector_actions_are_checked():
             venv.step(bad)
     with pytest.raises(ValueError, match="num_envs"):
         vector_env(0)
+
+
+def test_replaced_episodes_carry_on_exactly_as_regrouped_ones():
+    """`batch.replaced` (fresh worlds appended to the batch's arrays) against `regroup` (all
+    rebuilt), over a chain of replacements long enough to drop dead worlds, and after branching."""
+    config = SimConfig()
+    seeds = iter(range(100, 200))
+
+    def make():
+        seed = next(seeds)
+        return WorldModel(make_simulation(seed, config).world, config), seed
+
+    models = [make() for _ in range(3)]
+    layout = Layout([m for m, _ in models])
+    state = environment.reset(layout, [s for _, s in models])
+    pair = [(layout, state), (layout, state.copy())]
+    controller = MarketController()
+    rng = np.random.default_rng(0)
+    for round_ in range(14):
+        slots = np.sort(rng.choice(3, size=rng.integers(1, 3), replace=False))
+        fresh = [make() for _ in slots]
+        fresh_layout = Layout([m for m, _ in fresh])
+        fresh_state = environment.reset(fresh_layout, [s for _, s in fresh])
+        (a_layout, a_state), (b_layout, b_state) = pair
+        a = replaced(a_layout, a_state, slots, fresh_layout, fresh_state)
+        index = dict(zip(slots.tolist(), range(len(slots)), strict=True))
+        b = regroup([(fresh_layout, fresh_state.copy(), index[i]) if i in index else (b_layout, b_state, i)
+                     for i in range(3)])
+        if round_ == 7:  # an older layout replaced again: its arrays must not be overwritten
+            extra = Layout([make()[0]])
+            replaced(a_layout, a_state.copy(), slots[:1], extra, environment.reset(extra, [1]))
+        pair = []
+        for lay, st in (a, b):
+            for _ in range(6):
+                st = environment.step(lay, st, controller.decide(lay, st, [0, 1, 2]))
+            pair.append((lay, st))
+        (a_layout, a_state), (b_layout, b_state) = pair
+        for e in range(3):
+            np.testing.assert_array_equal(a_state.positions[e], b_state.positions[e])
+            np.testing.assert_array_equal(a_state.health[a_layout.buildings(e)], b_state.health[b_layout.buildings(e)])
+    assert len(a_layout.models) < 3 + 14 * 2  # worlds no episode plays were dropped on the way

@@ -187,3 +187,60 @@ def test_a_space_at_rest_is_a_fixed_point_of_pymunk():
     for _ in range(20):
         after = body.step(np.zeros((CONFIG.n_agents, 2)), CONFIG.dt / CONFIG.substeps).copy()
         np.testing.assert_array_equal(after, before)
+
+
+def test_spaces_stepped_from_compiled_code_move_as_through_pymunk(monkeypatch):
+    """The compiled tick (`chipmunk.step_spaces`) against pymunk's own API, tick for tick, in a
+    batch whose responders crowd each other and the walls."""
+    from firesim.core import chipmunk, physics
+
+    assert chipmunk.LAYOUT is not None, "this pymunk's cpBody layout was not recognised"
+    config = replace(SimConfig(), n_agents=6)
+    models = [WorldModel(generate_world(18, EpisodeSeeds.from_seed(s).world), config) for s in (5, 6)]
+    runs = []
+    for compiled in (True, False):
+        if not compiled:
+            monkeypatch.setattr(physics.Handles, "__init__", _through_pymunk)
+        layout = Layout(models, [0, 1, 1])
+        state = environment.reset(layout, [5, 6, 7])
+        controller, states = MarketController(), []
+        for _ in range(120):
+            state = environment.step(layout, state, controller.decide(layout, state, [0, 1, 2]))
+            states.append((state.positions.copy(), state.resting.copy(), state.working.copy(), state.health.copy()))
+        runs.append(states)
+        physics._HANDLES.clear()
+    for compiled, through_pymunk in zip(*runs, strict=True):
+        for a, b in zip(compiled, through_pymunk, strict=True):
+            np.testing.assert_array_equal(a, b)
+
+
+def _through_pymunk(self, bodies):
+    self.of, self.spaces, self.bodies = bodies, None, None
+
+
+def test_the_chipmunk_probe_finds_velocity_and_position():
+    """Writing a velocity where the probe says moves the body as pymunk's setter does."""
+    import pymunk
+
+    from firesim.core import chipmunk
+
+    layout = chipmunk.LAYOUT
+    spaces = []
+    for _ in range(2):
+        space = pymunk.Space()
+        body = pymunk.Body(1.0, 3.0)
+        body.position = (4.0, 5.0)
+        space.add(body, pymunk.Circle(body, 0.6), pymunk.Segment(space.static_body, (0, 8.0), (10, 8.0), 0.5))
+        spaces.append((space, body))
+    velocities = np.array([[[0.25, 1.0]]])
+    positions = np.zeros((1, 1, 2))
+    space, body = spaces[0]
+    for _ in range(10):
+        chipmunk.step_spaces(np.array([0]), np.array([chipmunk.address(space._space)]),
+                             np.array([[chipmunk.address(body._body)]]), velocities, positions, 0.5, *layout)
+    space, body = spaces[1]
+    for _ in range(10):
+        body.velocity = (0.25, 1.0)
+        space.step(0.5)
+    assert tuple(positions[0, 0]) == tuple(body.position)
+    assert 6.0 < positions[0, 0, 1] < 8.0  # moved, and the wall held it (its centre line at 8)

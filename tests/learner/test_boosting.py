@@ -113,3 +113,24 @@ def test_candidate_examples_teach_by_regret():
     assert loss == pytest.approx(first.regret.max())  # with no bias the most costly candidate is the violation
     planner = MaxMarginPlanner(iterations=200, regularization=0.0, step_size=1.0, schedule="constant").fit(examples)
     assert planner.weights_[0] > 0 and planner.train_agreement_ == 1.0
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 30), st.integers(1, 4))
+def test_the_compiled_forest_sums_the_trees_as_they_predict(seed, n_trees, depth):
+    """`BoostedPolicy.bias` walks its trees in compiled code: the same sums, bit for bit, as
+    adding `RegressionTree.predict` tree by tree (ties at thresholds and NaN features included)."""
+    rng = np.random.default_rng(seed)
+    x = rng.integers(-3, 4, size=(40, 3)).astype(float)  # whole numbers: many rows sit on thresholds
+    x[rng.random(x.shape) < 0.05] = np.nan
+    trees = [fit_tree(np.nan_to_num(x), rng.normal(size=len(x)), depth=depth) for _ in range(n_trees)]
+    policy = BoostedPolicy("test", ("a", "b", "c"), trees, weights=rng.normal(size=3))
+    expected = x @ policy.weights
+    for tree in trees:
+        expected = expected + tree.predict(x)
+    np.testing.assert_array_equal(policy.bias(x), expected)
+    policy.trees = trees[: max(1, n_trees // 2)]  # the forest follows the list
+    expected = x @ policy.weights
+    for tree in policy.trees:
+        expected = expected + tree.predict(x)
+    np.testing.assert_array_equal(policy.bias(x), expected)
