@@ -121,6 +121,18 @@ class Growth:
         return buffer[: used + len(part)]
 
 
+def with_room(layout: Layout) -> Layout:
+    """The layout, its per-element arrays moved into buffers with room to append (`Growth`): for
+    a batch whose episodes will be replaced (`replaced`), so that the first replacement does
+    not copy them all."""
+    if layout.growth is None and layout.all_eager:
+        growth = Growth(layout.arrays)
+        layout.arrays = layout.arrays._replace(**{name: growth.buffers[name][: growth.used[name]]
+                                                  for name in _PER_ELEMENT})
+        layout.growth = growth
+    return layout
+
+
 def joined(first: Layout, second: Layout, world_of: np.ndarray) -> Layout:
     """A layout of first's worlds, then second's, episode e playing world world_of[e] of that
     list; second's static arrays are appended to first's (`Growth`), not everything rebuilt."""

@@ -21,7 +21,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from firesim.core import chipmunk
+from firesim.core import chipmunk, threads
 from firesim.core import fire as firemodel
 from firesim.core.features import WorldGeometry, world_geometry
 from firesim.core.navigation import NavigationFields, next_waypoint
@@ -209,6 +209,8 @@ class Layout:
         self.all_eager = bool(self.arrays.eager.all())
         self.episodes = np.arange(self.n_episodes)
         self.cell_slices = [self.cells(e) for e in range(self.n_episodes)]
+        # Episodes ticked on each core (`threads`): a thread's start costs more than a small batch's tick.
+        self.episode_parts = np.array_split(self.episodes, max(1, min(threads.THREADS, self.n_episodes // 16)))
         self.fire_constants = firemodel.update_constants(self.config.fire, self.config.dt)  # as the kernels take them
 
     @property
@@ -398,11 +400,13 @@ def step(layout: Layout, state: BatchState, targets: np.ndarray) -> BatchState:
     fuel, intensity = np.empty_like(state.fuel), np.empty_like(state.intensity)
     health, burning = np.empty_like(state.health), np.empty_like(state.burning)
     sub_dt, where = config.dt / config.substeps, handles(state.bodies)
-    if where.spaces is not None:  # the whole tick in one compiled call
-        _tick(arrays, layout.world_of, positions, targets, heading, config.agent_speed, velocities, arrived, resting,
-              config.substeps, sub_dt, where.spaces, where.bodies, *chipmunk.LAYOUT, layout.episode_c_start,
-              layout.episode_b_start, episodes, state.fuel, state.intensity, draws, working, config.fire.suppression,
-              layout.fire_constants, fuel, intensity, health, burning)
+    if where.spaces is not None:  # the whole tick compiled, the episodes split over the cores
+        shared = (arrays, layout.world_of, positions, targets, heading, config.agent_speed, velocities, arrived,
+                  resting, config.substeps, sub_dt, where.spaces, where.bodies, *chipmunk.LAYOUT,
+                  layout.episode_c_start, layout.episode_b_start)
+        rest = (state.fuel, state.intensity, draws, working, config.fire.suppression, layout.fire_constants, fuel,
+                intensity, health, burning)
+        threads.run_all(_tick, [(*shared, part, *rest) for part in layout.episode_parts])
     else:
         resting = _move_through_pymunk(layout, arrays, state.bodies, positions, targets, heading, velocities,
                                        arrived, resting)
@@ -426,7 +430,8 @@ def _move_through_pymunk(layout: Layout, arrays: Arrays, bodies: tuple[Responder
     """`_move`, stepping each space through pymunk's API (where `chipmunk` cannot); returns `resting`."""
     config = layout.config
     for _ in range(config.substeps):
-        _steer(arrays, layout.world_of, positions, targets, heading, config.agent_speed, velocities, arrived)
+        _steer(arrays, layout.world_of, layout.episodes, positions, targets, heading, config.agent_speed, velocities,
+               arrived)
         still = ~velocities.any(axis=(1, 2))
         before = positions.copy()
         for e in np.flatnonzero(~(still & resting)):
@@ -440,10 +445,12 @@ def _tick(arrays, world_of, positions, targets, heading, speed, velocities, arri
           spaces, bodies, position_at, velocity_at, space_step, episode_c_start, episode_b_start, episodes, fuel,
           intensity, draws, working, suppression_per_crew, constants, new_fuel, new_intensity, health,
           burning):  # pragma: no cover - compiled
-    """The responders' substeps (`_move`), then the fire (`_burn`) with the crews at work."""
-    _move(arrays, world_of, positions, targets, heading, speed, velocities, arrived, resting, substeps, sub_dt,
-          spaces, bodies, position_at, velocity_at, space_step)
-    for e in range(targets.shape[0]):
+    """The tick of the episodes listed: the responders' substeps (`_move`), then the fire
+    (`_burn`) with the crews at work. Writes only those episodes' entries, so disjoint lists
+    may run at once."""
+    _move(arrays, world_of, episodes, positions, targets, heading, speed, velocities, arrived, resting, substeps,
+          sub_dt, spaces, bodies, position_at, velocity_at, space_step)
+    for e in episodes:
         for a in range(targets.shape[1]):
             working[e, a] = heading[e, a] and arrived[e, a]
     _burn(arrays, world_of, episode_c_start, episode_b_start, episodes, fuel, intensity, draws, targets, working,
@@ -451,38 +458,42 @@ def _tick(arrays, world_of, positions, targets, heading, speed, velocities, arri
 
 
 @njit(cache=True, nogil=True)
-def _move(arrays, world_of, positions, targets, heading, speed, velocities, arrived, resting, substeps, sub_dt,
-          spaces, bodies, position_at, velocity_at, space_step):  # pragma: no cover - compiled
+def _move(arrays, world_of, episodes, positions, targets, heading, speed, velocities, arrived, resting, substeps,
+          sub_dt, spaces, bodies, position_at, velocity_at, space_step):  # pragma: no cover - compiled
     """The responders' substeps: steered down their fields, moved by pymunk (every space stepped
     through `chipmunk.step_spaces`); `positions` and `resting` updated in place, `arrived` set
-    for the responders on their target's ring.
+    for the responders on their target's ring. For the episodes listed.
 
     A space whose bodies were all told to stand and did not move in its last step is at a
     fixed point (no contact pushes anything): it is not stepped again while they stand, so
     responders at work cost nothing. The rule reads only the episode, never its batch.
     """
-    n_episodes, n_agents = targets.shape
-    before = np.empty_like(positions)
-    moving = np.empty(n_episodes, dtype=np.int64)
-    still = np.empty(n_episodes, dtype=np.bool_)
+    n_agents = targets.shape[1]
+    before = np.empty((n_agents, 2))
+    moving = np.empty(episodes.size, dtype=np.int64)
+    still = np.empty(targets.shape[0], dtype=np.bool_)
     for _ in range(substeps):
-        _steer(arrays, world_of, positions, targets, heading, speed, velocities, arrived)
-        before[:] = positions
+        _steer(arrays, world_of, episodes, positions, targets, heading, speed, velocities, arrived)
         count = 0
-        for e in range(n_episodes):
+        for e in episodes:
             still[e] = True
             for a in range(n_agents):
                 still[e] = still[e] and velocities[e, a, 0] == 0.0 and velocities[e, a, 1] == 0.0
             if not (still[e] and resting[e]):
                 moving[count] = e
                 count += 1
-        chipmunk.step_spaces(moving[:count], spaces, bodies, velocities, positions, sub_dt, position_at, velocity_at,
-                             space_step)
-        for e in range(n_episodes):  # resting: still, and at rest already or not moved by this step
-            unmoved = True
-            for a in range(n_agents):
-                unmoved = unmoved and positions[e, a, 0] == before[e, a, 0] and positions[e, a, 1] == before[e, a, 1]
-            resting[e] = still[e] and (resting[e] or unmoved)
+        for k in range(count):  # resting: still, and at rest already or not moved by this step
+            e = moving[k]
+            before[:] = positions[e]
+            chipmunk.step_spaces(moving[k:k + 1], spaces, bodies, velocities, positions, sub_dt, position_at,
+                                 velocity_at, space_step)
+            if still[e]:
+                unmoved = True
+                for a in range(n_agents):
+                    unmoved = unmoved and positions[e, a, 0] == before[a, 0] and positions[e, a, 1] == before[a, 1]
+                resting[e] = unmoved
+        for e in episodes:
+            resting[e] = resting[e] and still[e]
 
 
 def value_remaining(layout: Layout, state: BatchState, episode: int) -> float:
@@ -540,10 +551,10 @@ def _starts(sizes: Sequence[int]) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
-def _steer(arrays, world_of, positions, targets, heading, speed, velocities, arrived):  # pragma: no cover
+def _steer(arrays, world_of, episodes, positions, targets, heading, speed, velocities, arrived):  # pragma: no cover
     """Each heading responder's velocity toward the next cell down its target's field, at full
-    speed (zero once on the ring); the others stand."""
-    for e in range(targets.shape[0]):
+    speed (zero once on the ring); the others stand. For the episodes listed."""
+    for e in episodes:
         w = world_of[e]
         g0, b0 = arrays.g_start[w], arrays.b_start[w]
         inverse_cell = 1.0 / arrays.cell[w]

@@ -22,7 +22,7 @@ from gymnasium.vector.utils import batch_space
 
 from firesim.control.observation import Observer, observation_bounds, state_bounds, team_state
 from firesim.core import environment
-from firesim.core.batch import replaced
+from firesim.core.batch import replaced, with_room
 from firesim.core.environment import Layout
 from firesim.core.limits import LIMITS
 from firesim.rl.settings import EnvSettings, checked_seed, next_seed
@@ -76,7 +76,8 @@ class FireVectorEnv(VectorEnv):
             self._streams = [np.random.default_rng(s) for s in seeds]
         else:
             seeds = [next_seed(stream) for stream in self._streams]
-        self.layout, self.state = self._fresh(seeds)
+        layout, self.state = self._fresh(seeds)
+        self.layout = with_room(layout)
         self.seeds_played[:] = seeds
         self.episode_ids += 1
         self._ticks = np.zeros(self.num_envs, dtype=np.int64)
