@@ -21,7 +21,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from firesim.core import chipmunk, threads
+from firesim.core import chipmunk, streams, threads
 from firesim.core import fire as firemodel
 from firesim.core.features import WorldGeometry, world_geometry
 from firesim.core.navigation import NavigationFields, next_waypoint
@@ -208,7 +208,6 @@ class Layout:
         self.episode_c_start = _starts([cells[w] for w in self.world_of])
         self.all_eager = bool(self.arrays.eager.all())
         self.episodes = np.arange(self.n_episodes)
-        self.cell_slices = [self.cells(e) for e in range(self.n_episodes)]
         # Episodes ticked on each core (`threads`): a thread's start costs more than a small batch's tick.
         self.episode_parts = np.array_split(self.episodes, max(1, min(threads.THREADS, self.n_episodes // 16)))
         self.fire_constants = firemodel.update_constants(self.config.fire, self.config.dt)  # as the kernels take them
@@ -391,9 +390,8 @@ def step(layout: Layout, state: BatchState, targets: np.ndarray) -> BatchState:
             heading[e] &= state.burning[layout.buildings(e)][np.maximum(targets[e], 0)]
             layout.ask(state, e, targets[e][heading[e]])
         arrays = layout.arrays
-    draws = np.empty(state.fuel.size)
-    for rng, cells in zip(state.fire_rngs, layout.cell_slices, strict=True):  # one draw per cell every tick
-        rng.random(out=draws[cells])                                          # keeps paired runs aligned
+    draws = np.empty(state.fuel.size)  # one draw per cell every tick keeps paired runs aligned
+    streams.uniform_into(state.fire_rngs, layout.episode_c_start, draws)
     positions, resting = state.positions.copy(), state.resting.copy()
     velocities, arrived = np.empty(positions.shape), np.zeros(targets.shape, dtype=bool)
     working = np.empty(targets.shape, dtype=bool)
@@ -415,9 +413,11 @@ def step(layout: Layout, state: BatchState, targets: np.ndarray) -> BatchState:
               state.intensity, draws, targets, working, config.fire.suppression,
               layout.fire_constants, fuel, intensity, health, burning)
     rate, none = config.fire.aftershock_rate * config.dt, np.empty(0, dtype=np.int64)
-    counts = [rng.poisson(rate) for rng in state.aftershock_rngs]
-    struck = tuple(_aftershocks(layout, e, count, state.aftershock_rngs[e], fuel, intensity, burning) if count else none
-                   for e, count in enumerate(counts))
+    counts = streams.poisson_counts(state.aftershock_rngs, rate)
+    struck = [none] * layout.n_episodes
+    for e in np.flatnonzero(counts):
+        struck[e] = _aftershocks(layout, e, int(counts[e]), state.aftershock_rngs[e], fuel, intensity, burning)
+    struck = tuple(struck)
     return state.evolved(tick=state.tick + 1, fuel=fuel, intensity=intensity, health=health, burning=burning,
                    positions=positions, targets=targets, working=working, resting=resting,
                    previous_burning=state.burning, previous_health=state.health, previous_targets=state.targets,

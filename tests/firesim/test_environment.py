@@ -244,3 +244,23 @@ def test_the_chipmunk_probe_finds_velocity_and_position():
         space.step(0.5)
     assert tuple(positions[0, 0]) == tuple(body.position)
     assert 6.0 < positions[0, 0, 1] < 8.0  # moved, and the wall held it (its centre line at 8)
+
+
+@pytest.mark.parametrize("lam", [0.03, 0.7, 4.0, 9.99, 0.0, 25.0])
+def test_compiled_draws_are_the_generators_own(lam):
+    """`streams` draws through each generator's next_double: the numbers, and the Poisson
+    counts, that the generators' own methods give, and the streams left where they would be."""
+    from firesim.core import streams
+
+    rng = np.random.default_rng(int(lam * 100))
+    seeds = rng.integers(0, 2**63, size=30)
+    ours = tuple(np.random.default_rng(s) for s in seeds)
+    theirs = tuple(np.random.default_rng(s) for s in seeds)
+    starts = np.concatenate([[0], np.cumsum(rng.integers(0, 200, size=30))])
+    for _ in range(50):
+        out = np.empty(starts[-1])
+        streams.uniform_into(ours, starts, out)
+        np.testing.assert_array_equal(out, np.concatenate([g.random(b - a) for g, a, b
+                                                           in zip(theirs, starts[:-1], starts[1:], strict=True)]))
+        np.testing.assert_array_equal(streams.poisson_counts(ours, lam), [g.poisson(lam) for g in theirs])
+    assert [g.bit_generator.state for g in ours] == [g.bit_generator.state for g in theirs]

@@ -1,0 +1,94 @@
+"""Many episodes' random draws in one compiled call: each episode's own numpy Generator, drawn
+through its bit generator's `next_double` (numpy's ctypes interface), the function numpy's
+own `Generator.random` and `Generator.poisson` call, number for number.
+
+A tick draws from every episode's fire stream (a number per cell) and aftershock stream (a
+Poisson count): a call each into numpy per episode cost more than the draws once a batch
+holds hundreds of futures (the rollout planner's). `Streams` reads each generator's state
+address and `next_double` once; the compiled loops then call it directly. The generators
+stay the episode's: what is drawn here is drawn from them, as through their methods.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
+
+
+class Streams:
+    """The state addresses and `next_double` of a tuple of generators (kept alive with it)."""
+
+    def __init__(self, generators: tuple[np.random.Generator, ...]) -> None:
+        self.of = generators
+        interfaces = [g.bit_generator.ctypes for g in generators]
+        self.states = np.array([i.state_address for i in interfaces], dtype=np.intp)
+        self.next_double = np.array([ctypes.cast(i.next_double, ctypes.c_void_p).value for i in interfaces],
+                                    dtype=np.intp)
+
+
+_KNOWN: list[Streams] = []
+
+
+def streams(generators: tuple[np.random.Generator, ...]) -> Streams:
+    """The addresses of these generators, kept for the last few tuples asked (a batch's streams
+    stay the same tuple from tick to tick)."""
+    for known in _KNOWN:
+        if known.of is generators:
+            return known
+    made = Streams(generators)
+    _KNOWN.insert(0, made)
+    del _KNOWN[8:]
+    return made
+
+
+def uniform_into(generators: tuple[np.random.Generator, ...], starts: np.ndarray, out: np.ndarray) -> None:
+    """out[starts[e]:starts[e+1]] = generators[e].random(that many), for every e."""
+    known = streams(generators)
+    _fill(known.next_double, known.states, starts, out)
+
+
+def poisson_counts(generators: Sequence[np.random.Generator], lam: float) -> np.ndarray:
+    """generators[e].poisson(lam) for every e (numpy's algorithm for lam < 10: multiply
+    uniforms until the product falls to exp(-lam); beyond, numpy's own method is called)."""
+    if lam >= 10 or not lam > 0:
+        return np.array([g.poisson(lam) for g in generators], dtype=np.int64)
+    known = streams(tuple(generators))
+    return _poisson(known.next_double, known.states, math.exp(-lam))
+
+
+@intrinsic
+def _call_next_double(typingctx, function, state):
+    """next_double(state), called through its address."""
+    def codegen(context, builder, signature, args):
+        kind = ir.FunctionType(ir.DoubleType(), [ir.IntType(8).as_pointer()])
+        callee = builder.inttoptr(args[0], kind.as_pointer())
+        return builder.call(callee, [builder.inttoptr(args[1], ir.IntType(8).as_pointer())])
+    return types.float64(types.intp, types.intp), codegen
+
+
+@njit(cache=True, nogil=True)
+def _fill(functions, states, starts, out):  # pragma: no cover - compiled
+    for e in range(states.size):
+        for i in range(starts[e], starts[e + 1]):
+            out[i] = _call_next_double(functions[e], states[e])
+
+
+@njit(cache=True, nogil=True)
+def _poisson(functions, states, limit):  # pragma: no cover - compiled
+    """numpy's random_poisson_mult, per generator; limit = exp(-lam)."""
+    counts = np.zeros(states.size, dtype=np.int64)
+    for e in range(states.size):
+        product = 1.0
+        while True:
+            product *= _call_next_double(functions[e], states[e])
+            if product > limit:
+                counts[e] += 1
+            else:
+                break
+    return counts
