@@ -1,5 +1,6 @@
-"""The game's demonstration, as the paper's Table I: for each opponent, 16 expert games,
-500 MMP iterations, 200 games of every strategy; and one telling game recorded."""
+"""The game's demonstration, as the paper's Table I: for each opponent, 16 expert games, the
+default training (`learning.train`: LEARCH's trees), 200 games of every strategy; and one
+telling game recorded."""
 
 from __future__ import annotations
 
@@ -55,7 +56,7 @@ def table_one(folder: Path, seed: int, params: GameParams = GameParams()) -> lis
     results = []
     for k, name in enumerate(("sneaky", "blitz")):
         demos = expert_demonstrations(name, 16, np.random.default_rng([seed, k, 0]), params)
-        policy, planner = train(demos, 500)
+        policy, planner = train(demos)
         policy_path = folder / f"learned_vs_{name}.yaml"
         policy.save(policy_path)
         results.append((compare_strategies(name, str(policy_path), 200, seed + k, folder / name),

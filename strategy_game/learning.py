@@ -22,9 +22,15 @@ TRAINING = {"regularization": 0.01, "step_size": 0.1, "schedule": "constant", "l
 BOOSTING = {"iterations": 400, "step_size": 0.25, "depth": 2, "min_leaf": 2, "loss_scale": 1.0}
 
 
-def train(demos: list[GameDemonstration], iterations: int = 500, on_iteration=None, model: str = "linear",
+def train(demos: list[GameDemonstration], iterations: int = 500, on_iteration=None, model: str = "boosted",
           **settings) -> tuple[LinearPolicy | BoostedPolicy, MaxMarginPlanner | FunctionalMaxMargin]:
-    """MMP (linear) or LEARCH (boosted) on the demonstrated placement paths."""
+    """LEARCH (boosted, the default) or MMP (linear) on the demonstrated placement paths.
+    `iterations` are MMP's (linear); LEARCH's are `BOOSTING`'s.
+
+    Boosted is the default because it generalises better from 16 games: over 40 demonstration
+    sets (10 seeds, both opponents, two held-out sets of 1,000 games) it recovered 96% of the
+    expert's margin over best tuned on average and at least 90% in 38 of 40, linear 91% and 24
+    of 40 (docs/research/learners.md, "The game, robustly")."""
     paths = [feature_path(d) for d in demos]
     flat = np.concatenate([p.reshape(-1, len(FEATURE_NAMES)) for p in paths])
     mean, sd = flat.mean(axis=0), flat.std(axis=0)

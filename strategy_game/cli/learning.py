@@ -34,9 +34,10 @@ def add_parser(commands) -> None:
                                 description="Learn the market's bias from game demonstrations.")
     train.add_argument("--demos", required=True, metavar="DEMOS.yaml")
     train.add_argument("--iterations", type=limited("iterations"), default=500,
-                       help="MMP steps (linear; default 500)")
-    train.add_argument("--model", choices=("linear", "boosted"), default="linear",
-                       help="linear: a weight per feature (default); boosted: LEARCH's regression trees")
+                       help="MMP steps of --model linear (default 500)")
+    train.add_argument("--model", choices=("boosted", "linear"), default="boosted",
+                       help="boosted: LEARCH's regression trees (default; it generalises better from 16 "
+                            "games); linear: a weight per feature (MMP)")
     train.add_argument("--out", type=yaml_out, required=True, metavar="POLICY.yaml")
     train.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     train.set_defaults(handler=command_train)
