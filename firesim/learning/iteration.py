@@ -55,7 +55,7 @@ class IterationSettings:
     labels_per_episode: int = 4
     label_every: int = 25  # ticks between the labelled states of an episode (while something burns)
     evaluation_trials: int = 100  # paired trials of each round's policy against the default
-    planner_trials: int = 4  # of those, the ones its planner also plays (~80 s a planned episode at 64 futures)
+    planner_trials: int = 4  # of those, the ones its planner also plays (a planned episode is a round's slowest part)
     iterations: int = 500  # of MMP for round 0
     refine_iterations: int = 1000  # of MMP for round k, from round k-1's weights (DAgger updates the policy)
     refine_step: float = 20.0  # seconds of bias per unit of feature and step
