@@ -14,6 +14,7 @@ its own.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -391,7 +392,8 @@ def step(layout: Layout, state: BatchState, targets: np.ndarray) -> BatchState:
             layout.ask(state, e, targets[e][heading[e]])
         arrays = layout.arrays
     draws = np.empty(state.fuel.size)  # one draw per cell every tick keeps paired runs aligned
-    streams.uniform_into(state.fire_rngs, layout.episode_c_start, draws)
+    rate, none = config.fire.aftershock_rate * config.dt, np.empty(0, dtype=np.int64)
+    counts = np.zeros(layout.n_episodes, dtype=np.int64)
     positions, resting = state.positions.copy(), state.resting.copy()
     velocities, arrived = np.empty(positions.shape), np.zeros(targets.shape, dtype=bool)
     working = np.empty(targets.shape, dtype=bool)
@@ -402,18 +404,22 @@ def step(layout: Layout, state: BatchState, targets: np.ndarray) -> BatchState:
         shared = (arrays, layout.world_of, positions, targets, heading, config.agent_speed, velocities, arrived,
                   resting, config.substeps, sub_dt, where.spaces, where.bodies, *chipmunk.LAYOUT,
                   layout.episode_c_start, layout.episode_b_start)
+        fire, after = streams.streams(state.fire_rngs), streams.streams(state.aftershock_rngs)
         rest = (state.fuel, state.intensity, draws, working, config.fire.suppression, layout.fire_constants, fuel,
-                intensity, health, burning)
+                intensity, health, burning, fire.next_double, fire.states, after.next_double, after.states,
+                streams.compiled_poisson(rate), math.exp(-rate), counts)
         threads.run_all(_tick, [(*shared, part, *rest) for part in layout.episode_parts])
+        if not streams.compiled_poisson(rate):
+            counts = streams.poisson_counts(state.aftershock_rngs, rate)
     else:
+        streams.uniform_into(state.fire_rngs, layout.episode_c_start, draws)
         resting = _move_through_pymunk(layout, arrays, state.bodies, positions, targets, heading, velocities,
                                        arrived, resting)
         np.logical_and(heading, arrived, out=working)
         _burn(arrays, layout.world_of, layout.episode_c_start, layout.episode_b_start, episodes, state.fuel,
               state.intensity, draws, targets, working, config.fire.suppression,
               layout.fire_constants, fuel, intensity, health, burning)
-    rate, none = config.fire.aftershock_rate * config.dt, np.empty(0, dtype=np.int64)
-    counts = streams.poisson_counts(state.aftershock_rngs, rate)
+        counts = streams.poisson_counts(state.aftershock_rngs, rate)
     struck = [none] * layout.n_episodes
     for e in np.flatnonzero(counts):
         struck[e] = _aftershocks(layout, e, int(counts[e]), state.aftershock_rngs[e], fuel, intensity, burning)
@@ -444,10 +450,16 @@ def _move_through_pymunk(layout: Layout, arrays: Arrays, bodies: tuple[Responder
 def _tick(arrays, world_of, positions, targets, heading, speed, velocities, arrived, resting, substeps, sub_dt,
           spaces, bodies, position_at, velocity_at, space_step, episode_c_start, episode_b_start, episodes, fuel,
           intensity, draws, working, suppression_per_crew, constants, new_fuel, new_intensity, health,
-          burning):  # pragma: no cover - compiled
-    """The tick of the episodes listed: the responders' substeps (`_move`), then the fire
-    (`_burn`) with the crews at work. Writes only those episodes' entries, so disjoint lists
-    may run at once."""
+          burning, fire_next, fire_states, after_next, after_states, draw_counts, limit,
+          counts):  # pragma: no cover - compiled
+    """The tick of the episodes listed: each episode's fire draws (and its aftershock count, if
+    `draw_counts`; limit = exp(-rate)) from its own streams (`streams`), the responders'
+    substeps (`_move`), then the fire (`_burn`) with the crews at work. Writes only those
+    episodes' entries and streams, so disjoint lists may run at once."""
+    for e in episodes:
+        streams.uniform_one(fire_next[e], fire_states[e], draws, episode_c_start[e], episode_c_start[e + 1])
+        if draw_counts:
+            counts[e] = streams.poisson_one(after_next[e], after_states[e], limit)
     _move(arrays, world_of, episodes, positions, targets, heading, speed, velocities, arrived, resting, substeps,
           sub_dt, spaces, bodies, position_at, velocity_at, space_step)
     for e in episodes:

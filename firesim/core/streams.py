@@ -56,7 +56,7 @@ def uniform_into(generators: tuple[np.random.Generator, ...], starts: np.ndarray
 def poisson_counts(generators: Sequence[np.random.Generator], lam: float) -> np.ndarray:
     """generators[e].poisson(lam) for every e (numpy's algorithm for lam < 10: multiply
     uniforms until the product falls to exp(-lam); beyond, numpy's own method is called)."""
-    if lam >= 10 or not lam > 0:
+    if not compiled_poisson(lam):
         return np.array([g.poisson(lam) for g in generators], dtype=np.int64)
     known = streams(tuple(generators))
     return _poisson(known.next_double, known.states, math.exp(-lam))
@@ -72,23 +72,40 @@ def _call_next_double(typingctx, function, state):
     return types.float64(types.intp, types.intp), codegen
 
 
+def compiled_poisson(lam: float) -> bool:
+    """Whether `poisson_one` draws Poisson(lam) as numpy does (numpy multiplies uniforms below
+    10, and returns 0 without drawing at 0)."""
+    return 0 < lam < 10
+
+
+@njit(cache=True, nogil=True)
+def uniform_one(function, state, out, start, stop):  # pragma: no cover - compiled
+    """out[start:stop] = the generator's next uniforms (`Generator.random`)."""
+    for i in range(start, stop):
+        out[i] = _call_next_double(function, state)
+
+
+@njit(cache=True, nogil=True)
+def poisson_one(function, state, limit):  # pragma: no cover - compiled
+    """The generator's next Poisson count (numpy's random_poisson_mult); limit = exp(-lam)."""
+    count, product = 0, 1.0
+    while True:
+        product *= _call_next_double(function, state)
+        if product > limit:
+            count += 1
+        else:
+            return count
+
+
 @njit(cache=True, nogil=True)
 def _fill(functions, states, starts, out):  # pragma: no cover - compiled
     for e in range(states.size):
-        for i in range(starts[e], starts[e + 1]):
-            out[i] = _call_next_double(functions[e], states[e])
+        uniform_one(functions[e], states[e], out, starts[e], starts[e + 1])
 
 
 @njit(cache=True, nogil=True)
 def _poisson(functions, states, limit):  # pragma: no cover - compiled
-    """numpy's random_poisson_mult, per generator; limit = exp(-lam)."""
     counts = np.zeros(states.size, dtype=np.int64)
     for e in range(states.size):
-        product = 1.0
-        while True:
-            product *= _call_next_double(functions[e], states[e])
-            if product > limit:
-                counts[e] += 1
-            else:
-                break
+        counts[e] = poisson_one(functions[e], states[e], limit)
     return counts
