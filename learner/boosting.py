@@ -143,6 +143,9 @@ class BoostedPolicy:
     training: dict = field(default_factory=dict)
     name: str = "boosted"
     interactions: dict[str, float] = field(default_factory=dict)  # pairwise terms, as a linear policy's
+    # The trees end to end, for the compiled walk, and which trees they were made of.
+    _forest_key: tuple = field(default=(), init=False, repr=False, compare=False)
+    _forest_arrays: tuple = field(default=(), init=False, repr=False, compare=False)
 
     def bias(self, features: Features) -> np.ndarray:
         values = feature_matrix(features, self.feature_names)
@@ -154,7 +157,7 @@ class BoostedPolicy:
     def _forest(self) -> tuple[np.ndarray, ...]:
         """The trees end to end (children as absolute nodes), made again when the list changes."""
         key = tuple(map(id, self.trees))
-        if getattr(self, "_forest_key", None) != key:
+        if self._forest_key != key:
             starts = np.cumsum([0] + [len(t.feature) for t in self.trees])
             self._forest_arrays = (
                 starts[:-1].astype(np.int64), np.concatenate([t.feature for t in self.trees]).astype(np.int64),
