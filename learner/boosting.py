@@ -143,7 +143,7 @@ class BoostedPolicy:
     training: dict = field(default_factory=dict)
     name: str = "boosted"
     interactions: dict[str, float] = field(default_factory=dict)  # pairwise terms, as a linear policy's
-    # The trees end to end, for the compiled walk, and which trees they were made of.
+    # The trees end to end, for the compiled walk, and the trees they were made of.
     _forest_key: tuple = field(default=(), init=False, repr=False, compare=False)
     _forest_arrays: tuple = field(default=(), init=False, repr=False, compare=False)
 
@@ -155,17 +155,18 @@ class BoostedPolicy:
         return total
 
     def _forest(self) -> tuple[np.ndarray, ...]:
-        """The trees end to end (children as absolute nodes), made again when the list changes."""
-        key = tuple(map(id, self.trees))
-        if self._forest_key != key:
-            starts = np.cumsum([0] + [len(t.feature) for t in self.trees])
+        """The trees end to end (children as absolute nodes), made again when the list changes
+        (the trees it was made of are kept, so a new tree never passes for an old one)."""
+        trees = tuple(self.trees)
+        if len(trees) != len(self._forest_key) or any(a is not b for a, b in zip(trees, self._forest_key, strict=True)):
+            starts = np.cumsum([0] + [len(t.feature) for t in trees])[:-1]
             self._forest_arrays = (
-                starts[:-1].astype(np.int64), np.concatenate([t.feature for t in self.trees]).astype(np.int64),
-                np.concatenate([t.threshold for t in self.trees]).astype(np.float64),
-                np.concatenate([t.left + s for t, s in zip(self.trees, starts, strict=False)]).astype(np.int64),
-                np.concatenate([t.right + s for t, s in zip(self.trees, starts, strict=False)]).astype(np.int64),
-                np.concatenate([t.value for t in self.trees]).astype(np.float64))
-            self._forest_key = key
+                starts.astype(np.int64), np.concatenate([t.feature for t in trees]).astype(np.int64),
+                np.concatenate([t.threshold for t in trees]).astype(np.float64),
+                np.concatenate([t.left + s for t, s in zip(trees, starts, strict=True)]).astype(np.int64),
+                np.concatenate([t.right + s for t, s in zip(trees, starts, strict=True)]).astype(np.int64),
+                np.concatenate([t.value for t in trees]).astype(np.float64))
+            self._forest_key = trees
         return self._forest_arrays
 
     def importance(self) -> dict[str, int]:
