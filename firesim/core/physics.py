@@ -14,6 +14,7 @@ import pymunk
 from pymunk import batch
 
 from firesim.core import chipmunk
+from firesim.core.recent import Recent
 from firesim.world.town import World
 
 _AGENT, _WALL = 1, 2
@@ -152,7 +153,6 @@ class Handles:
     """Where a batch's spaces and bodies live, for `chipmunk.step_spaces` (None: step through pymunk)."""
 
     def __init__(self, bodies: tuple[ResponderPhysics, ...]) -> None:
-        self.of = bodies  # kept, so the tuple's identity is not reused while this is cached
         found = [b.addresses for b in bodies]
         if any(f is None for f in found):
             self.spaces = self.bodies = None
@@ -161,19 +161,9 @@ class Handles:
             self.bodies = np.array([f[1] for f in found], dtype=np.intp).reshape(len(bodies), -1)
 
 
-_HANDLES: list[Handles] = []
-
-
-def handles(bodies: tuple[ResponderPhysics, ...]) -> Handles:
-    """The addresses of these spaces, kept for the last few batches asked (a state's bodies
-    stay the same tuple from tick to tick)."""
-    for known in _HANDLES:
-        if known.of is bodies:
-            return known
-    made = Handles(bodies)
-    _HANDLES.insert(0, made)
-    del _HANDLES[4:]
-    return made
+# The addresses of a batch's spaces, kept for the last few batches asked (a state's bodies stay
+# the same tuple from tick to tick).
+handles: Recent[tuple[ResponderPhysics, ...], Handles] = Recent(Handles, 4)
 
 
 def _batched(ffi, lib, fields: batch.BodyFields, capacity: int):

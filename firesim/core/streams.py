@@ -20,31 +20,22 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
+from firesim.core.recent import Recent
+
 
 class Streams:
-    """The state addresses and `next_double` of a tuple of generators (kept alive with it)."""
+    """The state addresses and `next_double` of a tuple of generators."""
 
     def __init__(self, generators: tuple[np.random.Generator, ...]) -> None:
-        self.of = generators
         interfaces = [g.bit_generator.ctypes for g in generators]
         self.states = np.array([i.state_address for i in interfaces], dtype=np.intp)
         self.next_double = np.array([ctypes.cast(i.next_double, ctypes.c_void_p).value for i in interfaces],
                                     dtype=np.intp)
 
 
-_KNOWN: list[Streams] = []
-
-
-def streams(generators: tuple[np.random.Generator, ...]) -> Streams:
-    """The addresses of these generators, kept for the last few tuples asked (a batch's streams
-    stay the same tuple from tick to tick)."""
-    for known in _KNOWN:
-        if known.of is generators:
-            return known
-    made = Streams(generators)
-    _KNOWN.insert(0, made)
-    del _KNOWN[8:]
-    return made
+# The addresses of these generators, kept for the last few tuples asked (a batch's streams stay
+# the same tuple from tick to tick).
+streams: Recent[tuple[np.random.Generator, ...], Streams] = Recent(Streams, 8)
 
 
 def uniform_into(generators: tuple[np.random.Generator, ...], starts: np.ndarray, out: np.ndarray) -> None:

@@ -208,14 +208,14 @@ def test_spaces_stepped_from_compiled_code_move_as_through_pymunk(monkeypatch):
             state = environment.step(layout, state, controller.decide(layout, state, [0, 1, 2]))
             states.append((state.positions.copy(), state.resting.copy(), state.working.copy(), state.health.copy()))
         runs.append(states)
-        physics._HANDLES.clear()
+        physics.handles.clear()
     for compiled, through_pymunk in zip(*runs, strict=True):
         for a, b in zip(compiled, through_pymunk, strict=True):
             np.testing.assert_array_equal(a, b)
 
 
 def _through_pymunk(self, bodies):
-    self.of, self.spaces, self.bodies = bodies, None, None
+    self.spaces = self.bodies = None
 
 
 def test_the_chipmunk_probe_finds_velocity_and_position():
