@@ -22,7 +22,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 from numba import njit
-from scipy.spatial import cKDTree
 
 from firesim.world.grid import FREE, Grid
 
@@ -80,15 +79,49 @@ def build_fire_grid(grid: Grid, params: FireParams) -> FireGrid:
     n_buildings = len(grid.reach)
     cell_count = np.bincount(building_of_cell, minlength=n_buildings)
     first_cell = np.concatenate([[0], np.cumsum(cell_count)[:-1]])
-    centres = grid.centres(cell_index)
-    tree = cKDTree(centres)
-    pairs = tree.sparse_distance_matrix(tree, params.kernel_radius, output_type="coo_matrix")
-    keep = pairs.row != pairs.col
-    weights = np.exp(-pairs.data[keep] / params.kernel_length)
-    row, col = pairs.row[keep], pairs.col[keep]
-    kernel = sparse.csr_matrix((weights, (row, col)), shape=(len(cell_index),) * 2)
-    kernel.sort_indices()  # the heat sums run over increasing cells
+    local = np.full(owner.size, -1, dtype=np.int64)  # flat grid index -> burnable cell, or -1
+    local[cell_index] = np.arange(cell_index.size)
+    # The cells are on a grid: a cell's neighbours within the radius lie at a few fixed offsets.
+    reach = int(math.ceil(params.kernel_radius / grid.cell)) + 1
+    span = np.arange(-reach, reach + 1)
+    d_row, d_col = (a.ravel() for a in np.meshgrid(span, span, indexing="ij"))
+    gap = np.maximum(np.abs(d_row) - 1, 0) ** 2 + np.maximum(np.abs(d_col) - 1, 0) ** 2
+    close = gap * grid.cell ** 2 <= params.kernel_radius ** 2  # a superset: the centres' distance decides
+    indptr, indices, distance = _kernel_pairs(cell_index, local, grid.shape[1], grid.centres(cell_index),
+                                              float(params.kernel_radius), d_row[close], d_col[close])
+    kernel = sparse.csr_matrix((np.exp(-distance / params.kernel_length), indices, indptr),
+                               shape=(cell_index.size,) * 2)
     return FireGrid(cell_index, building_of_cell, first_cell, cell_count, kernel, grid.shape)
+
+
+@njit(cache=True, nogil=True)
+def _kernel_pairs(cell_index, local, cols, centres, radius, d_row, d_col):  # pragma: no cover - compiled
+    """The heat kernel's pattern in CSR: for each burnable cell, the other burnable cells whose
+    centres lie within `radius` (at the given grid offsets), in increasing index, with the
+    centres' distance (sqrt(dx² + dy²), as scipy's KD-tree measures it)."""
+    n, rows = cell_index.size, local.size // cols
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    indices, distance = np.empty(n * d_row.size, dtype=np.int64), np.empty(n * d_row.size)
+    total = 0
+    for i in range(n):
+        row, col = cell_index[i] // cols, cell_index[i] % cols
+        start = total
+        for k in range(d_row.size):
+            r, c = row + d_row[k], col + d_col[k]
+            if 0 <= r < rows and 0 <= c < cols:
+                j = local[r * cols + c]
+                if j >= 0 and j != i:
+                    dx, dy = centres[i, 0] - centres[j, 0], centres[i, 1] - centres[j, 1]
+                    d = np.sqrt(dx ** 2 + dy ** 2)
+                    if d <= radius:
+                        q = total  # insertion sort: the row's cells in increasing index
+                        while q > start and indices[q - 1] > j:
+                            indices[q], distance[q] = indices[q - 1], distance[q - 1]
+                            q -= 1
+                        indices[q], distance[q] = j, d
+                        total += 1
+        indptr[i + 1] = total
+    return indptr, indices[:total].copy(), distance[:total].copy()
 
 
 def initial_state(fire_grid: FireGrid, burning_buildings: np.ndarray, params: FireParams) -> FireState:

@@ -113,7 +113,7 @@ def rasterise(world: World, cell: float, agent_radius: float, reach: float) -> G
     rr, cc = r0[of] + local // width, c0[of] + local % width
     x, y = (cc + 0.5) * cell, (rr + 0.5) * cell
     shapely.prepare(footprints)
-    distance = shapely.distance(footprints[of], shapely.points(x, y))  # 0 inside, metres to the wall outside
+    distance = wall_distance(footprints, of, x, y)  # 0 inside, metres to the wall outside
     # A centre on an edge counts for the footprint to its upper right, as the cells are
     # half-open: the tiny nudge makes containment of edge centres [x0, x1) x [y0, y1).
     nudge = cell * 1e-7
@@ -138,6 +138,45 @@ def rasterise(world: World, cell: float, agent_radius: float, reach: float) -> G
     rings = [flat[(distance <= reach) & flat_passable[flat]] for flat, distance in near]
     _share_rings_of_enclosed(world, rings)
     return Grid(cell=cell, shape=(rows, cols), owner=owner, passable=passable, reach=tuple(rings))
+
+
+def wall_distance(footprints: np.ndarray, of: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Metres from each point (x[i], y[i]) to footprints[of[i]]: 0 on or inside it, else to its
+    nearest wall; `shapely.distance` to the bit (GEOS's point-to-segment formula), without
+    making a geometry per point, which costs more than the distances."""
+    covered = shapely.intersects_xy(footprints[of], x, y)
+    walls = shapely.get_parts(shapely.boundary(footprints), return_index=True)  # every ring, with its footprint
+    coords, line = shapely.get_coordinates(walls[0], return_index=True)
+    follows = line[1:] == line[:-1]  # consecutive vertices of one ring: a segment
+    segments = np.column_stack([coords[:-1][follows], coords[1:][follows]])
+    segment_of = walls[1][line[:-1][follows]]  # footprint of each segment, in order
+    segment_start = np.searchsorted(segment_of, np.arange(len(footprints) + 1)).astype(np.int64)
+    return _wall_distance(segments, segment_start, of.astype(np.int64), x, y, covered)
+
+
+@njit(cache=True, nogil=True)
+def _wall_distance(segments, segment_start, of, x, y, covered):  # pragma: no cover - compiled
+    out = np.zeros(x.size)
+    for i in range(x.size):
+        if covered[i]:
+            continue
+        px, py, best = x[i], y[i], np.inf
+        for s in range(segment_start[of[i]], segment_start[of[i] + 1]):
+            ax, ay, bx, by = segments[s, 0], segments[s, 1], segments[s, 2], segments[s, 3]
+            if ax == bx and ay == by:
+                d = math.sqrt((px - ax) * (px - ax) + (py - ay) * (py - ay))
+            else:
+                length2 = (bx - ax) * (bx - ax) + (by - ay) * (by - ay)
+                r = ((px - ax) * (bx - ax) + (py - ay) * (by - ay)) / length2
+                if r <= 0.0:
+                    d = math.sqrt((px - ax) * (px - ax) + (py - ay) * (py - ay))
+                elif r >= 1.0:
+                    d = math.sqrt((px - bx) * (px - bx) + (py - by) * (py - by))
+                else:
+                    d = abs(((ay - py) * (bx - ax) - (ax - px) * (by - ay)) / length2) * math.sqrt(length2)
+            best = min(best, d)
+        out[i] = best
+    return out
 
 
 @njit(cache=True, nogil=True, inline="always")

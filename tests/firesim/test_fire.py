@@ -6,7 +6,7 @@ import pytest
 from firesim.core import fire as firemodel
 from firesim.learning.calibration import calibration_world, cluster_vs_isolated
 from firesim.world.grid import rasterise
-from firesim.world.town import World
+from firesim.world.town import World, generate_world
 
 from .conftest import box
 
@@ -224,3 +224,33 @@ def test_the_update_is_the_sparse_product_model_exactly():
         got_fuel, got_intensity = firemodel.advance(fuel, intensity, fg, PARAMS, draws, suppression)
         np.testing.assert_array_equal(got_fuel, want_fuel)
         np.testing.assert_array_equal(got_intensity, want_intensity)
+
+
+def _kernel_by_kd_tree(grid, fg, params):
+    """The heat kernel as scipy's KD-tree finds it: every other cell whose centre is within the radius."""
+    from scipy import sparse
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(grid.centres(fg.cell_index))
+    pairs = tree.sparse_distance_matrix(tree, params.kernel_radius, output_type="coo_matrix")
+    keep = pairs.row != pairs.col
+    kernel = sparse.csr_matrix((np.exp(-pairs.data[keep] / params.kernel_length), (pairs.row[keep], pairs.col[keep])),
+                               shape=(fg.n_cells,) * 2)
+    kernel.sort_indices()
+    return kernel
+
+
+@pytest.mark.parametrize("cell, radius, length", [(2.0, 12.0, 4.0), (1.0, 5.0, 2.0), (3.0, 13.3, 4.0), (2.0, 2.0, 1.0),
+                                                  (1.5, 7.5, 3.0)])
+def test_the_kernel_is_the_kd_trees_to_the_bit(cell, radius, length):
+    """The kernel found at grid offsets is, weight for weight, the one a KD-tree finds (radii on
+    and off the cells' spacing, so distances equal to the radius are met)."""
+    params = replace(PARAMS, kernel_radius=radius, kernel_length=length)
+    for seed in range(4):
+        world = generate_world(12, np.random.default_rng(seed))
+        grid = rasterise(world, cell, agent_radius=0.6, reach=3.0)
+        fg = firemodel.build_fire_grid(grid, params)
+        expected = _kernel_by_kd_tree(grid, fg, params)
+        np.testing.assert_array_equal(fg.kernel.indptr, expected.indptr)
+        np.testing.assert_array_equal(fg.kernel.indices, expected.indices)
+        np.testing.assert_array_equal(fg.kernel.data, expected.data)

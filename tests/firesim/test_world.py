@@ -106,3 +106,37 @@ def test_binary_and_missing_files_are_refused(tmp_path):
         load_world(binary)
     with pytest.raises(InputError, match="no such file"):
         load_world(tmp_path / "nope.yaml")
+
+
+def _points_around(footprints, rng, count, cell):
+    """Cell centres around random footprints of a list, so that many lie exactly on, at a
+    whole number of cells from, or inside a wall."""
+    import shapely
+
+    of = rng.integers(0, len(footprints), count)
+    bounds = shapely.bounds(footprints)[of]
+    x = (np.floor(rng.uniform(bounds[:, 0] - 6, bounds[:, 2] + 6) / cell) + 0.5) * cell
+    y = (np.floor(rng.uniform(bounds[:, 1] - 6, bounds[:, 3] + 6) / cell) + 0.5) * cell
+    return of, x, y
+
+
+@pytest.mark.parametrize("source", ["generated", *sorted(p.name for p in (Path(__file__).parents[1] / "data" / "towns")
+                                                       .glob("*.geojson"))])
+def test_wall_distance_is_shapelys_to_the_bit(source):
+    """The rasteriser's distances (segments measured as GEOS measures them) equal shapely's, for
+    rectangles on the grid and real footprints with holes, parts and slanted walls."""
+    import shapely
+
+    from firesim.world.grid import wall_distance
+
+    rng = np.random.default_rng(3)
+    if source == "generated":
+        worlds = [generate_world(n, np.random.default_rng(s)) for s in range(6) for n in (4, 18, 50)]
+    else:
+        worlds = [load_world(Path(__file__).parents[1] / "data" / "towns" / source)]
+    for world in worlds:
+        footprints = np.array([b.footprint for b in world.buildings], dtype=object)
+        for cell in (1.0, 2.0, 2.5):
+            of, x, y = _points_around(footprints, rng, 2000, cell)
+            expected = shapely.distance(footprints[of], shapely.points(np.column_stack([x, y])))
+            np.testing.assert_array_equal(wall_distance(footprints, of, x, y), expected)
