@@ -277,6 +277,7 @@ def _rollouts(fuel0, intensity0, indptr, indices, weights, building_of_cell, can
     targets, eta, sample = candidates.copy(), eta0.copy(), sample_of.copy()
     origin = np.arange(n_candidates)  # which candidate each column plays
     lit = _burning_buildings(intensity, building_of_cell, n_buildings)
+    hottest, next_hottest = firemodel.hottest_of(intensity), np.empty(n)
     values = np.empty(n_candidates)
     crews = np.zeros((n_buildings, n_candidates))
     live = n_candidates
@@ -299,12 +300,15 @@ def _rollouts(fuel0, intensity0, indptr, indices, weights, building_of_cell, can
             targets, eta, lit = targets[keep], eta[keep], lit[keep]
             sample, origin = sample[keep], origin[keep]
             crews = np.zeros((n_buildings, live))
+            hottest = firemodel.hottest_of(intensity)
         if live == 0 or step == horizon:
             break
         _dispatch(targets, eta, lit, between, crews)
         firemodel.advance_futures(fuel, intensity, indptr, indices, weights, draws[step], sample, crews,
-                                  building_of_cell, suppression_per_crew, constants, new_fuel, new_intensity, heat, lit)
+                                  building_of_cell, suppression_per_crew, constants, new_fuel, new_intensity, heat, lit,
+                                  hottest, next_hottest)
         fuel, new_fuel = new_fuel, fuel
+        hottest, next_hottest = next_hottest, hottest
         intensity, new_intensity = new_intensity, intensity
         for c in range(live):
             for a in range(n_agents):

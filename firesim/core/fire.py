@@ -199,14 +199,16 @@ def advance_cells(fuel, intensity, indptr, indices, weights, draws, suppression,
 
 @njit(cache=True, nogil=True)
 def advance_futures(fuel, intensity, indptr, indices, weights, draws, sample_of, crews, building_of_cell, per_crew,
-                    constants, new_fuel, new_intensity, heat, lit):  # pragma: no cover - compiled
+                    constants, new_fuel, new_intensity, heat, lit, hottest, next_hottest):  # pragma: no cover
     """`advance_cells` for R futures in lockstep: fuel, intensity, new_fuel, new_intensity and the
     work space heat are (n, R), a future per column.
 
     Future r takes its ignition numbers from draws[sample_of[r]] ((S, n): the futures of one
     sample share them) and cell i loses crews[building_of_cell[i], r] * per_crew intensity per
     second. lit (R, B) is set to whether each building burns in each future after the step;
-    returns whether anything burns in any.
+    returns whether anything burns in any. hottest (n,) is each cell's highest intensity over
+    the futures (`hottest_of(intensity)`); next_hottest receives the same of the new intensity,
+    for the next step (one pass fewer over the futures).
 
     Heat matters only to a cell that may ignite, so it is gathered only there: first an upper
     bound per cell, the heat every cell burning in some future sends at its highest intensity
@@ -217,32 +219,33 @@ def advance_futures(fuel, intensity, indptr, indices, weights, draws, sample_of,
     `advance_cells` computes for it alone.
     """
     n, rows = fuel.shape
-    most, hottest = np.zeros(n), np.zeros(n)
+    most = np.zeros(n)
     for j in range(n):
-        level = 0.0
-        for r in range(rows):
-            level = max(level, intensity[j, r])
-        hottest[j] = level
+        level = hottest[j]
         if level > 0.0:
             for k in range(indptr[j], indptr[j + 1]):
                 most[indices[k]] += weights[k] * level
     lit[:, :] = False
-    any_lit = False
+    burns = np.zeros(rows, dtype=np.bool_)  # the current building's cells burn in future r
+    current, any_lit = -1, False
     for i in range(n):
+        b = building_of_cell[i]
+        if b != current:  # cells come grouped by building: lit is written once a building
+            _flush(lit, current, burns)
+            current = b
         if hottest[i] == 0.0 and most[i] == 0.0:  # burns nowhere and no heat reaches it: nothing changes
             new_fuel[i] = fuel[i]
             new_intensity[i] = 0.0
+            next_hottest[i] = 0.0
             continue
-        b = building_of_cell[i]
-        crew = crews[b]
+        crew, before, level, after = crews[b], fuel[i], intensity[i], new_intensity[i]
         for r in range(rows):  # branch-free, so it vectorises
-            new_fuel[i, r], new_intensity[i, r], _ = _burn_cell(fuel[i, r], intensity[i, r], 0.0, 0.0,
-                                                                crew[r] * per_crew, constants)
+            new_fuel[i, r], after[r], _ = _burn_cell(before[r], level[r], 0.0, 0.0, crew[r] * per_crew, constants)
         bound = constants[2] * most[i] * constants[3]  # the hazard at the bound, as _burn_cell computes it
         gathered = False
         for r in range(rows):
             draw = draws[sample_of[r], i]
-            if draw < bound and not intensity[i, r] > 0.0 and fuel[i, r] > 0.0:
+            if draw < bound and not level[r] > 0.0 and before[r] > 0.0:
                 if not gathered:
                     received = heat[i]
                     received[:] = 0.0
@@ -251,13 +254,38 @@ def advance_futures(fuel, intensity, indptr, indices, weights, draws, sample_of,
                         for q in range(rows):
                             received[q] += weight * source[q]
                     gathered = True
-                if _ignites(fuel[i, r], intensity[i, r], heat[i, r], draw, constants):
-                    new_intensity[i, r] = constants[4]
+                if _ignites(before[r], level[r], heat[i, r], draw, constants):
+                    after[r] = constants[4]
+        top = 0.0
         for r in range(rows):
-            if new_intensity[i, r] > 0.0:
-                lit[r, b] = True
-                any_lit = True
+            top = max(top, after[r])
+            burns[r] = burns[r] or after[r] > 0.0
+        next_hottest[i] = top
+        any_lit = any_lit or top > 0.0
+    _flush(lit, current, burns)
     return any_lit
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _flush(lit, building, burns):  # pragma: no cover - compiled
+    """lit[:, building] |= burns, then burns cleared (for the next building's cells)."""
+    if building >= 0:
+        for r in range(burns.size):
+            lit[r, building] = lit[r, building] or burns[r]
+            burns[r] = False
+
+
+@njit(cache=True, nogil=True)
+def hottest_of(intensity):  # pragma: no cover - compiled
+    """(n,) each cell's highest intensity over the futures (the columns of (n, R) `intensity`)."""
+    n, rows = intensity.shape
+    out = np.zeros(n)
+    for j in range(n):
+        level = 0.0
+        for r in range(rows):
+            level = max(level, intensity[j, r])
+        out[j] = level
+    return out
 
 
 @njit(cache=True, nogil=True, inline="always")

@@ -172,7 +172,7 @@ def test_a_batch_of_fires_steps_row_for_row_as_each_alone_draw_for_draw():
 
 def test_lockstep_futures_are_each_cell_update_alone():
     """Futures sharing draws by sample and suppression by building, each column the update alone."""
-    from firesim.core.fire import advance_cells, advance_futures, update_constants
+    from firesim.core.fire import advance_cells, advance_futures, hottest_of, update_constants
 
     _, fg = fire_grid_of(calibration_world())
     rng = np.random.default_rng(3)
@@ -186,8 +186,11 @@ def test_lockstep_futures_are_each_cell_update_alone():
         crews = rng.integers(0, 3, (fg.n_buildings, rows)).astype(float)
         new_fuel, new_intensity, heat = np.empty((n, rows)), np.empty((n, rows)), np.empty((n, rows))
         lit = np.empty((rows, fg.n_buildings), dtype=bool)
+        next_hottest = np.empty(n)
         any_lit = advance_futures(fuel, intensity, k.indptr, k.indices, k.data, draws, sample_of, crews,
-                                  fg.building_of_cell, 0.07, constants, new_fuel, new_intensity, heat, lit)
+                                  fg.building_of_cell, 0.07, constants, new_fuel, new_intensity, heat, lit,
+                                  hottest_of(intensity), next_hottest)
+        np.testing.assert_array_equal(next_hottest, new_intensity.max(axis=1))
         for r in range(rows):
             one_fuel, one_intensity = np.empty(n), np.empty(n)
             suppression = crews[fg.building_of_cell, r] * 0.07
