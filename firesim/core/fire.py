@@ -246,13 +246,8 @@ def advance_futures(fuel, intensity, indptr, indices, weights, draws, sample_of,
         for r in range(rows):
             draw = draws[sample_of[r], i]
             if draw < bound and not level[r] > 0.0 and before[r] > 0.0:
-                if not gathered:
-                    received = heat[i]
-                    received[:] = 0.0
-                    for k in range(indptr[i], indptr[i + 1]):  # the kernel is symmetric: row i is what i receives
-                        weight, source = weights[k], intensity[indices[k]]
-                        for q in range(rows):
-                            received[q] += weight * source[q]
+                if not gathered:  # the kernel is symmetric: row i is what i receives
+                    _gather(heat, i, intensity, indptr, indices, weights)
                     gathered = True
                 if _ignites(before[r], level[r], heat[i, r], draw, constants):
                     after[r] = constants[4]
@@ -264,6 +259,28 @@ def advance_futures(fuel, intensity, indptr, indices, weights, draws, sample_of,
         any_lit = any_lit or top > 0.0
     _flush(lit, current, burns)
     return any_lit
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _gather(heat, i, intensity, indptr, indices, weights):  # pragma: no cover - compiled
+    """heat[i, q] = sum over row i of the kernel of weight * intensity[source, q], the terms added
+    in order (four at a time: a pass over the futures per four sources, not per source)."""
+    received, rows = heat[i], intensity.shape[1]
+    for q in range(rows):
+        received[q] = 0.0
+    k, end = indptr[i], indptr[i + 1]
+    while k + 3 < end:
+        w0, w1, w2, w3 = weights[k], weights[k + 1], weights[k + 2], weights[k + 3]
+        s0, s1, s2, s3 = indices[k], indices[k + 1], indices[k + 2], indices[k + 3]
+        for q in range(rows):
+            received[q] = (((received[q] + w0 * intensity[s0, q]) + w1 * intensity[s1, q])
+                           + w2 * intensity[s2, q]) + w3 * intensity[s3, q]
+        k += 4
+    while k < end:
+        weight, source = weights[k], indices[k]
+        for q in range(rows):
+            received[q] += weight * intensity[source, q]
+        k += 1
 
 
 @njit(cache=True, nogil=True, inline="always")
