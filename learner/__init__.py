@@ -11,13 +11,34 @@ Domain-agnostic: it sees a domain only through training examples (DESIGN §3.1).
 - `paired_summary`, `paired_test`: statistics of paired trials.
 """
 
-from learner.examples import AllocationExample, InteractingExample
-from learner.mmp import MaxMarginPlanner
-from learner.policy import LinearPolicy
-from learner.protocol import TrainingExample
-from learner.sequential import SequentialExample
-from learner.statistics import paired_summary, paired_test
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+# Where each public name lives: imported on first use, so that a light module of the package
+# (its limits, its policy files) does not pull in scipy and the compiled market.
+_HOMES = {"AllocationExample": "learner.examples", "InteractingExample": "learner.examples",
+          "MaxMarginPlanner": "learner.mmp", "LinearPolicy": "learner.policy", "TrainingExample": "learner.protocol",
+          "SequentialExample": "learner.sequential", "paired_summary": "learner.statistics",
+          "paired_test": "learner.statistics"}
 
 __all__ = ["AllocationExample", "InteractingExample", "LinearPolicy", "MaxMarginPlanner", "SequentialExample",
            "TrainingExample",
            "paired_summary", "paired_test"]
+
+if TYPE_CHECKING:
+    from learner.examples import AllocationExample, InteractingExample
+    from learner.mmp import MaxMarginPlanner
+    from learner.policy import LinearPolicy
+    from learner.protocol import TrainingExample
+    from learner.sequential import SequentialExample
+    from learner.statistics import paired_summary, paired_test
+
+
+def __getattr__(name: str):
+    if name not in _HOMES:
+        raise AttributeError(f"module 'learner' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_HOMES[name]), name)
+    globals()[name] = value
+    return value

@@ -22,8 +22,6 @@ from strategy_game.rl.player import RL_PREFIX, RLPlayer
 from strategy_game.rules import GameParams, draw_advantages, play
 from strategy_game.strategies import DEFAULT, tune
 
-PLAYER_HELP = ("expert (best response), best_tuned, default (everyone attacks, evenly), a policy file or "
-               "rl:DIR/model.zip (a PPO baseline, `strategy-game rl train`)")
 NAMED_PLAYERS = ("expert", "best_tuned", "default")
 
 

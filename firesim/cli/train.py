@@ -19,7 +19,7 @@ from plumbing.inputs import strict_json
 
 
 def add_parser(commands) -> None:
-    from firesim.learning.training import TRAINING
+    from firesim.learning.defaults import TRAINING
 
     train = commands.add_parser("train", help="learn a policy from demonstrations (MMP)",
                                 description="Learn the market's bias from demonstrations by Maximum Margin Planning.")

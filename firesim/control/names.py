@@ -4,6 +4,9 @@
 Apart from `firesim.control.protocols` so that the simulation, which needs only the default, does
 not import the expert, which drives the simulation. A name that is none of these is answered with
 the nearest one ("did you mean"), and a file of another kind is named as such.
+
+The policies themselves are imported when a name is resolved, so that a command line builds
+its parser (and answers --help or a bad option) without loading the simulation.
 """
 
 from __future__ import annotations
@@ -12,23 +15,24 @@ import difflib
 import re
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from firesim.control.expert import Expert
-from firesim.control.planner import RolloutPlanner
-from firesim.control.protocols import DefaultPolicy
-from firesim.control.rl_controller import RL_PREFIX, RLController
-from firesim.control.spacing import INTERACTIONS
-from firesim.core.features import FEATURE_NAMES
-from learner.boosting import BoostedPolicy
-from learner.policy import LinearPolicy
-from learner.policy_file import load_policy
 from plumbing.inputs import InputError, short_path
+
+if TYPE_CHECKING:
+    from firesim.control.expert import Expert
+    from firesim.control.planner import RolloutPlanner
+    from firesim.control.protocols import DefaultPolicy
+    from firesim.control.rl_controller import RLController
+    from learner.boosting import BoostedPolicy
+    from learner.policy import LinearPolicy
 
 POLICY_HELP = ("default (nearest fire), expert (plans with the true fire model), iterated (the bundled policy of "
                "three rounds of expert iteration), a policy file (YAML, linear or boosted), planner:POLICY.yaml "
                "(rollouts on that policy's market) or rl:DIR/model.zip (a reinforcement-learning baseline, "
                "`firesim rl train`)")
 PLANNER = "planner:"
+RL_PREFIX = "rl:"  # the one definition (`firesim.control.rl_controller` takes it from here)
 NAMED = ("default", "expert")
 # Policies shipped with the package, by name. `iterated` is round 3 of
 # `firesim iterate --rounds 3 --seed 1` (docs/guide/learning.md, "The iterated policy").
@@ -46,6 +50,11 @@ def resolve_policy(spec: str) -> DefaultPolicy | Expert | LinearPolicy | Boosted
 
     Files are validated on load (plumbing.inputs.InputError names the file and field).
     """
+    from firesim.control.expert import Expert
+    from firesim.control.planner import RolloutPlanner
+    from firesim.control.protocols import DefaultPolicy
+    from firesim.control.rl_controller import RLController
+
     if spec == "default":
         return DefaultPolicy()
     if spec == "expert":
@@ -60,6 +69,10 @@ def resolve_policy(spec: str) -> DefaultPolicy | Expert | LinearPolicy | Boosted
 def load_firesim_policy(path: str | Path) -> LinearPolicy | BoostedPolicy:
     """A policy file of this domain, or a bundled policy by name (validated: its features and
     interactions must be firesim's)."""
+    from firesim.control.spacing import INTERACTIONS
+    from firesim.core.features import FEATURE_NAMES
+    from learner.policy_file import load_policy
+
     path = bundled_policy_path(str(path)) or path
     if not Path(path).exists():
         raise InputError(_unknown_name(str(path)))

@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
+from firesim.control.names import RL_PREFIX
 from firesim.control.observation import Observer, observation_size, team_state
 from firesim.core.environment import BatchState, Layout
 from market import UNASSIGNED
 from plumbing.inputs import InputError, short_repr
 
-RL_PREFIX = "rl:"
 ALGORITHMS = ("maskable-ppo", "ppo")
 
 

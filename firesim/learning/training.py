@@ -14,15 +14,12 @@ from pathlib import Path
 import numpy as np
 
 from firesim.core.features import FEATURE_NAMES
+from firesim.learning.defaults import TRAINING
 from firesim.learning.demos import ScenePricer, bundled_path, load_demos
 from learner.boosting import BoostedPolicy, FunctionalMaxMargin
 from learner.examples import AllocationExample
 from learner.mmp import MaxMarginPlanner
 from learner.policy import LinearPolicy
-
-# Profits are in seconds and features about 0..1, so the bias must reach tens of seconds to
-# change a choice; a constant step of 10 s gets there.
-TRAINING = {"regularization": 0.001, "step_size": 10.0, "schedule": "constant", "loss_scale": 10.0}
 
 # The boosted model (LEARCH) starts where the linear MMP ends and adds stumps over random
 # subsets of three features, 2 s each, until every demonstration wins by a 20 s margin (twice

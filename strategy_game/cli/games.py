@@ -8,8 +8,7 @@ import time
 import numpy as np
 
 from plumbing.inputs import strict_json
-from strategy_game.cli.options import OPPONENT_HELP, add_opponent_timeout, limited, rrd_path, yaml_out
-from strategy_game.evaluation import PLAYER_HELP
+from strategy_game.cli.options import OPPONENT_HELP, PLAYER_HELP, add_opponent_timeout, limited, rrd_path, yaml_out
 
 
 def add_parser(commands) -> None:

@@ -9,6 +9,8 @@ from strategy_game.rules import LIMITS
 
 PROG = "strategy-game"
 OPPONENT_HELP = "blitz, sneaky or MODULE:NAME (a callable returning an opponent, importable from here)"
+PLAYER_HELP = ("expert (best response), best_tuned, default (everyone attacks, evenly), a policy file or "
+               "rl:DIR/model.zip (a PPO baseline, `strategy-game rl train`)")
 rrd_path = output_file((".rrd",))
 yaml_out = output_file((".yaml", ".yml"))
 

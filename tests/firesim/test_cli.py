@@ -138,3 +138,18 @@ def test_compare_refuses_bad_options(argv, capsys, tmp_path, monkeypatch):
     with pytest.raises(SystemExit) as stop:
         raise SystemExit(main(argv))
     assert stop.value.code == 2 and not (tmp_path / "x").exists()
+
+
+def test_the_command_lines_parse_without_loading_the_simulation():
+    """--help and a bad option answer at once: building either parser imports no compiled or
+    scientific library (they cost about two seconds to load)."""
+    import subprocess
+    import sys
+
+    code = ("import sys\n"
+            "from firesim.cli.main import build_parser; build_parser()\n"
+            "from strategy_game.cli.main import build_parser as game_parser; game_parser()\n"
+            "heavy = ('numba', 'scipy', 'pymunk', 'shapely', 'matplotlib', 'rerun', 'torch', 'market')\n"
+            "print(sorted({m.split('.')[0] for m in sys.modules} & set(heavy)))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
