@@ -98,30 +98,42 @@ def build_fire_grid(grid: Grid, params: FireParams) -> FireGrid:
 def _kernel_pairs(cell_index, local, cols, centres, radius, d_row, d_col):  # pragma: no cover - compiled
     """The heat kernel's pattern in CSR: for each burnable cell, the other burnable cells whose
     centres lie within `radius` (at the given grid offsets), in increasing index, with the
-    centres' distance (sqrt(dx² + dy²), as scipy's KD-tree measures it)."""
-    n, rows = cell_index.size, local.size // cols
+    centres' distance (sqrt(dx² + dy²), as scipy's KD-tree measures it). Two passes, counting
+    then filling, so memory follows the kernel, not the offsets."""
+    n = cell_index.size
     indptr = np.zeros(n + 1, dtype=np.int64)
-    indices, distance = np.empty(n * d_row.size, dtype=np.int64), np.empty(n * d_row.size)
-    total = 0
     for i in range(n):
-        row, col = cell_index[i] // cols, cell_index[i] % cols
-        start = total
-        for k in range(d_row.size):
-            r, c = row + d_row[k], col + d_col[k]
-            if 0 <= r < rows and 0 <= c < cols:
-                j = local[r * cols + c]
-                if j >= 0 and j != i:
-                    dx, dy = centres[i, 0] - centres[j, 0], centres[i, 1] - centres[j, 1]
-                    d = np.sqrt(dx ** 2 + dy ** 2)
-                    if d <= radius:
-                        q = total  # insertion sort: the row's cells in increasing index
-                        while q > start and indices[q - 1] > j:
+        indptr[i + 1] = indptr[i] + _neighbours(i, cell_index, local, cols, centres, radius, d_row, d_col, None, None)
+    indices, distance = np.empty(indptr[n], dtype=np.int64), np.empty(indptr[n])
+    for i in range(n):
+        _neighbours(i, cell_index, local, cols, centres, radius, d_row, d_col, indices[indptr[i]:indptr[i + 1]],
+                    distance[indptr[i]:indptr[i + 1]])
+    return indptr, indices, distance
+
+
+@njit(cache=True, nogil=True)
+def _neighbours(i, cell_index, local, cols, centres, radius, d_row, d_col, indices, distance):  # pragma: no cover
+    """How many other burnable cells lie within `radius` of cell i; written in increasing index
+    into indices and distance when given."""
+    rows = local.size // cols
+    row, col = cell_index[i] // cols, cell_index[i] % cols
+    count = 0
+    for k in range(d_row.size):
+        r, c = row + d_row[k], col + d_col[k]
+        if 0 <= r < rows and 0 <= c < cols:
+            j = local[r * cols + c]
+            if j >= 0 and j != i:
+                dx, dy = centres[i, 0] - centres[j, 0], centres[i, 1] - centres[j, 1]
+                d = np.sqrt(dx ** 2 + dy ** 2)
+                if d <= radius:
+                    if indices is not None:
+                        q = count  # insertion sort: the row's cells in increasing index
+                        while q > 0 and indices[q - 1] > j:
                             indices[q], distance[q] = indices[q - 1], distance[q - 1]
                             q -= 1
                         indices[q], distance[q] = j, d
-                        total += 1
-        indptr[i + 1] = total
-    return indptr, indices[:total].copy(), distance[:total].copy()
+                    count += 1
+    return count
 
 
 def initial_state(fire_grid: FireGrid, burning_buildings: np.ndarray, params: FireParams) -> FireState:
@@ -230,7 +242,7 @@ def advance_futures(fuel, intensity, indptr, indices, weights, draws, sample_of,
     current, any_lit = -1, False
     for i in range(n):
         b = building_of_cell[i]
-        if b != current:  # cells come grouped by building: lit is written once a building
+        if b != current:  # cells come grouped by building: lit is written (or-ed) once a building
             _flush(lit, current, burns)
             current = b
         if hottest[i] == 0.0 and most[i] == 0.0:  # burns nowhere and no heat reaches it: nothing changes
