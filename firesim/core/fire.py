@@ -231,12 +231,7 @@ def advance_futures(fuel, intensity, indptr, indices, weights, draws, sample_of,
     `advance_cells` computes for it alone.
     """
     n, rows = fuel.shape
-    most = np.zeros(n)
-    for j in range(n):
-        level = hottest[j]
-        if level > 0.0:
-            for k in range(indptr[j], indptr[j + 1]):
-                most[indices[k]] += weights[k] * level
+    most = _heat_bound(hottest, indptr, indices, weights)
     lit[:, :] = False
     burns = np.zeros(rows, dtype=np.bool_)  # the current building's cells burn in future r
     current, any_lit = -1, False
@@ -271,6 +266,18 @@ def advance_futures(fuel, intensity, indptr, indices, weights, draws, sample_of,
         any_lit = any_lit or top > 0.0
     _flush(lit, current, burns)
     return any_lit
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _heat_bound(hottest, indptr, indices, weights):  # pragma: no cover - compiled
+    """(n,) the heat each cell would receive were every cell at its hottest over the futures."""
+    most = np.zeros(hottest.size)
+    for j in range(hottest.size):
+        level = hottest[j]
+        if level > 0.0:
+            for k in range(indptr[j], indptr[j + 1]):
+                most[indices[k]] += weights[k] * level
+    return most
 
 
 @njit(cache=True, nogil=True, inline="always")
