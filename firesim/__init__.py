@@ -17,6 +17,10 @@ from __future__ import annotations
 
 import importlib
 
+from plumbing.compiled_cache import keep_true_once
+
+keep_true_once()  # numba's cached kernels dropped if their sources changed, before any is loaded
+
 _EXPORTS = {
     "SimConfig": "firesim.core.environment",
     "WorldModel": "firesim.core.environment",

@@ -16,6 +16,10 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING
 
+from plumbing.compiled_cache import keep_true_once
+
+keep_true_once()  # numba's cached kernels dropped if their sources changed, before any is loaded
+
 # Where each public name lives: imported on first use, so that a light module of the package
 # (its limits, its policy files) does not pull in scipy and the compiled market.
 _HOMES = {"AllocationExample": "learner.examples", "InteractingExample": "learner.examples",

@@ -145,5 +145,5 @@ def say_if_compiling() -> None:
     except (AttributeError, KeyError, ImportError):  # another numba's internals: say nothing rather than guess
         return
     if cold:
-        print(f"{PROG}: first run on this machine: compiling the simulation's kernels once (20-60 s on two cores; "
-              "numba caches them for every later run)", file=sys.stderr, flush=True)
+        print(f"{PROG}: compiling the simulation's kernels (a first run, or their sources changed: 20-60 s on two "
+              "cores; numba caches them for every later run)", file=sys.stderr, flush=True)
