@@ -257,3 +257,19 @@ def test_the_kernel_is_the_kd_trees_to_the_bit(cell, radius, length):
         np.testing.assert_array_equal(fg.kernel.indptr, expected.indptr)
         np.testing.assert_array_equal(fg.kernel.indices, expected.indices)
         np.testing.assert_array_equal(fg.kernel.data, expected.data)
+
+
+@pytest.mark.parametrize("name", ["kouvola_30", "helsinki_centre_39"])
+def test_the_kernel_of_a_real_town_is_the_kd_trees_to_the_bit(name):
+    """Footprints of every shape (shared walls, courtyards, slanted edges) on the default grid."""
+    from pathlib import Path
+
+    from firesim.world.files import load_world
+
+    world = load_world(Path(__file__).parents[2] / "firesim" / "data" / "maps" / f"{name}.geojson")
+    grid = rasterise(world, 2.0, agent_radius=0.6, reach=3.0)
+    fg = firemodel.build_fire_grid(grid, PARAMS)
+    expected = _kernel_by_kd_tree(grid, fg, PARAMS)
+    for got, want in [(fg.kernel.indptr, expected.indptr), (fg.kernel.indices, expected.indices),
+                      (fg.kernel.data, expected.data)]:
+        np.testing.assert_array_equal(got, want)

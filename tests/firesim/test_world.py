@@ -120,8 +120,12 @@ def _points_around(footprints, rng, count, cell):
     return of, x, y
 
 
-@pytest.mark.parametrize("source", ["generated", *sorted(p.name for p in (Path(__file__).parents[1] / "data" / "towns")
-                                                       .glob("*.geojson"))])
+_TOWNS = Path(__file__).parents[1] / "data" / "towns"  # the hostile towns
+_MAPS = Path(__file__).parents[2] / "firesim" / "data" / "maps"  # the bundled real towns
+_REAL = sorted(_TOWNS.glob("*.geojson")) + sorted(_MAPS.glob("*.geojson"))
+
+
+@pytest.mark.parametrize("source", ["generated", *_REAL], ids=lambda s: getattr(s, "stem", s))
 def test_wall_distance_is_shapelys_to_the_bit(source):
     """The rasteriser's distances (segments measured as GEOS measures them) equal shapely's, for
     rectangles on the grid and real footprints with holes, parts and slanted walls."""
@@ -133,7 +137,7 @@ def test_wall_distance_is_shapelys_to_the_bit(source):
     if source == "generated":
         worlds = [generate_world(n, np.random.default_rng(s)) for s in range(6) for n in (4, 18, 50)]
     else:
-        worlds = [load_world(Path(__file__).parents[1] / "data" / "towns" / source)]
+        worlds = [load_world(source)]
     for world in worlds:
         footprints = np.array([b.footprint for b in world.buildings], dtype=object)
         for cell in (1.0, 2.0, 2.5):
