@@ -2,8 +2,8 @@
 
 numba invalidates a cached function when the file that defines it changes, but not when a
 file it calls into does: after an edit to `firesim/core/fire.py`, the environment's compiled
-tick (in `environment.py`, which inlines the fire update) would still load the old fire
-model from its cache, silently. So, once a process, before any compiled code is loaded, the
+tick (in `environment.py`; numba compiles the fire update into it) would still load the old
+fire model from its cache, silently. So, once a process, before any compiled code is loaded, the
 sources of the compiled code are fingerprinted (path, size and modification time of every
 `.py` file of the folders in COMPILED: the modules with kernels and every module they import
 from, a test holds it); when the fingerprint differs from the one the caches were made under,
