@@ -164,19 +164,25 @@ def _wall_distance(segments, segment_start, of, x, y, covered):  # pragma: no co
         for s in range(segment_start[of[i]], segment_start[of[i] + 1]):
             ax, ay, bx, by = segments[s, 0], segments[s, 1], segments[s, 2], segments[s, 3]
             if ax == bx and ay == by:
-                d = math.sqrt((px - ax) * (px - ax) + (py - ay) * (py - ay))
-            else:
+                d = _apart(px, py, ax, ay)
+            else:  # GEOS's Distance::pointToSegment
                 length2 = (bx - ax) * (bx - ax) + (by - ay) * (by - ay)
                 r = ((px - ax) * (bx - ax) + (py - ay) * (by - ay)) / length2
                 if r <= 0.0:
-                    d = math.sqrt((px - ax) * (px - ax) + (py - ay) * (py - ay))
+                    d = _apart(px, py, ax, ay)
                 elif r >= 1.0:
-                    d = math.sqrt((px - bx) * (px - bx) + (py - by) * (py - by))
+                    d = _apart(px, py, bx, by)
                 else:
                     d = abs(((ay - py) * (bx - ax) - (ax - px) * (by - ay)) / length2) * math.sqrt(length2)
             best = min(best, d)
         out[i] = best
     return out
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _apart(px, py, qx, qy):  # pragma: no cover - compiled
+    """The distance between two points, as GEOS's Coordinate::distance computes it."""
+    return math.sqrt((px - qx) * (px - qx) + (py - qy) * (py - qy))
 
 
 @njit(cache=True, nogil=True, inline="always")
