@@ -90,16 +90,21 @@ _OFFSETS_INTO = {"k_start": "k_indptr", "geo_start": "near_ptr", "k_data_start":
 _STARTS = ("b_start", "c_start", "g_start")  # (W+1,) bounds
 
 
+ROOM = 3  # a replacing batch's buffers hold three times its live worlds' arrays (`Growth`)
+
+
 class Growth:
     """Buffers with room to spare behind a layout's per-element arrays, so the next layout's
     worlds are appended after them rather than everything copied again; `used` is how much of
-    each buffer the newest layout made from them takes."""
+    each buffer the newest layout made from them takes. They never grow: a batch whose fresh
+    worlds no longer fit is rebuilt of its live worlds alone (`replaced`), which frees the room
+    the worlds no episode plays any more took."""
 
-    def __init__(self, arrays: Arrays) -> None:
+    def __init__(self, arrays: Arrays, room: int = ROOM) -> None:
         self.buffers = {}
         for name in _PER_ELEMENT:
             part = getattr(arrays, name)
-            self.buffers[name] = np.empty((max(2 * len(part), 16), *part.shape[1:]), dtype=part.dtype)
+            self.buffers[name] = np.empty((max(room * len(part), 16), *part.shape[1:]), dtype=part.dtype)
             self.buffers[name][: len(part)] = part
         self.used = {name: len(getattr(arrays, name)) for name in _PER_ELEMENT}
 
@@ -109,13 +114,15 @@ class Growth:
                    and np.shares_memory(getattr(arrays, name)[:1], self.buffers[name]) for name in _PER_ELEMENT
                    if self.used[name])
 
+    def fits(self, arrays: Arrays) -> bool:
+        """Whether these arrays can be appended without outgrowing the buffers."""
+        return all(self.used[name] + len(getattr(arrays, name)) <= len(self.buffers[name]) for name in _PER_ELEMENT)
+
     def append(self, name: str, part: np.ndarray) -> np.ndarray:
-        """The buffer's used part with `part` after it (a view), the buffer doubled when full."""
+        """The buffer's used part with `part` after it (a view); it must fit (`fits`)."""
         used, buffer = self.used[name], self.buffers[name]
         if used + len(part) > len(buffer):
-            grown = np.empty((2 * (used + len(part)), *buffer.shape[1:]), dtype=buffer.dtype)
-            grown[:used] = buffer[:used]
-            self.buffers[name] = buffer = grown
+            raise ValueError(f"{name}: {len(part)} more elements do not fit behind {used} in {len(buffer)}")
         buffer[used:used + len(part)] = part
         self.used[name] = used + len(part)
         return buffer[: used + len(part)]
@@ -123,8 +130,8 @@ class Growth:
 
 def with_room(layout: Layout) -> Layout:
     """The layout, its per-element arrays moved into buffers with room to append (`Growth`): for
-    a batch whose episodes will be replaced (`replaced`), so that the first replacement does
-    not copy them all."""
+    a batch whose episodes will be replaced (`replaced`), so that replacements append the fresh
+    worlds instead of copying them all."""
     if layout.growth is None and layout.all_eager:
         growth = Growth(layout.arrays)
         layout.arrays = layout.arrays._replace(**{name: growth.buffers[name][: growth.used[name]]
@@ -135,12 +142,12 @@ def with_room(layout: Layout) -> Layout:
 
 def joined(first: Layout, second: Layout, world_of: np.ndarray) -> Layout:
     """A layout of first's worlds, then second's, episode e playing world world_of[e] of that
-    list; second's static arrays are appended to first's (`Growth`), not everything rebuilt."""
+    list; second's static arrays are appended to first's buffers (`Growth`), which must be
+    first's newest and have room for them (`appendable`)."""
+    if not appendable(first, second):
+        raise ValueError("the second layout's arrays cannot be appended to the first's buffers")
     models = first.models + second.models
-    if not (first.all_eager and second.all_eager):  # lazy fields grow in place (`Layout.ask`): build afresh
-        return Layout(models, world_of)
-    growth = first.growth if first.growth is not None and first.growth.extends(first.arrays) else Growth(first.arrays)
-    a, b = first.arrays, second.arrays
+    growth, a, b = first.growth, first.arrays, second.arrays
     values = {}
     for name in _PER_ELEMENT:
         part = getattr(b, name)
@@ -158,21 +165,30 @@ def joined(first: Layout, second: Layout, world_of: np.ndarray) -> Layout:
     return layout
 
 
+def appendable(first: Layout, second: Layout) -> bool:
+    """Whether second's worlds can be appended to first's buffers: both eagerly priced (lazy
+    fields grow in place, `Layout.ask`), first the newest layout made from its buffers (an
+    older one's would be overwritten), and room left."""
+    growth = first.growth
+    return (first.all_eager and second.all_eager and growth is not None and growth.extends(first.arrays)
+            and growth.fits(second.arrays))
+
+
 def replaced(layout: Layout, state: BatchState, slots: np.ndarray, fresh_layout: Layout,
              fresh_state: BatchState) -> tuple[Layout, BatchState]:
     """The batch with the episodes in `slots` replaced by fresh_layout's (in order), the others
-    carrying on: `regroup`, but the fresh worlds appended to the batch's static arrays. Worlds
-    no episode plays any more stay until they outnumber the live ones, then the batch is
-    rebuilt of the live ones alone."""
+    carrying on: `regroup`, but the fresh worlds appended to the batch's buffers (`with_room`).
+    Worlds no episode plays any more stay until the buffers are full; then the batch is rebuilt
+    of the live ones alone, with room again. A batch of lazily priced worlds is rebuilt each
+    time (its fields grow in place)."""
     n = layout.n_episodes
     if fresh_layout.n_episodes != len(slots):
         raise ValueError(f"{len(slots)} slots to replace, but {fresh_layout.n_episodes} fresh episodes")
     fresh = dict(zip(slots.tolist(), range(len(slots)), strict=True))
     pieces = [(fresh_layout, fresh_state, fresh[i]) if i in fresh else (layout, state, i) for i in range(n)]
-    live = len(set(layout.world_of[np.setdiff1d(np.arange(n), slots)].tolist())) + len(fresh_layout.models)
-    if len(layout.models) + len(fresh_layout.models) > 2 * live + 8:
-        return regroup(pieces)
+    if not appendable(layout, fresh_layout):
+        rebuilt, rebuilt_state = regroup(pieces)
+        return with_room(rebuilt), rebuilt_state
     world_of = layout.world_of.copy()
     world_of[slots] = len(layout.models) + fresh_layout.world_of
-    joined_layout = joined(layout, fresh_layout, world_of)
-    return joined_layout, _regrouped_state(pieces)
+    return joined(layout, fresh_layout, world_of), _regrouped_state(pieces)
