@@ -63,18 +63,31 @@ def regroup(pieces: Sequence[tuple[Layout, BatchState, int]]) -> tuple[Layout, B
 
 
 def _regrouped_state(pieces: Sequence[tuple[Layout, BatchState, int]]) -> BatchState:
-    parts: dict[str, list] = {name: [] for name in _PER_CELL + _PER_BUILDING + _PER_EPISODE + _STREAMS}
-    for layout, state, e in pieces:
-        for name in _PER_CELL:
-            parts[name].append(getattr(state, name)[layout.cells(e)])
-        for name in _PER_BUILDING:
-            parts[name].append(getattr(state, name)[layout.buildings(e)])
-        for name in _PER_EPISODE + _STREAMS:
-            parts[name].append(getattr(state, name)[e])
-    values = {name: np.concatenate(parts[name]) for name in _PER_CELL + _PER_BUILDING}
-    values |= {name: np.stack(parts[name]) for name in _PER_EPISODE}
-    values |= {name: tuple(parts[name]) for name in _STREAMS}
+    runs = _runs(pieces)
+    values = {}
+    for name in _PER_CELL:
+        values[name] = np.concatenate([getattr(state, name)[layout.episode_c_start[first]:layout.episode_c_start[end]]
+                                       for layout, state, first, end in runs])
+    for name in _PER_BUILDING:
+        values[name] = np.concatenate([getattr(state, name)[layout.episode_b_start[first]:layout.episode_b_start[end]]
+                                       for layout, state, first, end in runs])
+    for name in _PER_EPISODE:
+        values[name] = np.concatenate([getattr(state, name)[first:end] for _, state, first, end in runs])
+    for name in _STREAMS:
+        values[name] = tuple(item for _, state, first, end in runs for item in getattr(state, name)[first:end])
     return BatchState(tick=pieces[0][1].tick, **values)
+
+
+def _runs(pieces: Sequence[tuple[Layout, BatchState, int]]) -> list[tuple[Layout, BatchState, int, int]]:
+    """The pieces as runs of consecutive episodes of one state, (layout, state, first, end): a
+    batch with a few episodes replaced is a few slices of the old one's arrays, not one per episode."""
+    runs: list[list] = []
+    for layout, state, e in pieces:
+        if runs and runs[-1][1] is state and runs[-1][3] == e:
+            runs[-1][3] = e + 1
+        else:
+            runs.append([layout, state, e, e + 1])
+    return [tuple(run) for run in runs]
 
 
 # ------------------------------------------------------------------ replacing episodes in place
@@ -179,13 +192,22 @@ def replaced(layout: Layout, state: BatchState, slots: np.ndarray, fresh_layout:
     """The batch with the episodes in `slots` replaced by fresh_layout's (in order), the others
     carrying on: `regroup`, but the fresh worlds appended to the batch's buffers (`with_room`).
     Worlds no episode plays any more stay until the buffers are full; then the batch is rebuilt
-    of the live ones alone, with room again. A batch of lazily priced worlds is rebuilt each
-    time (its fields grow in place)."""
+    of the live ones alone, with room again. A fresh episode of a world the batch holds already
+    plays it there. A batch of lazily priced worlds is rebuilt each time (its fields grow in
+    place)."""
     n = layout.n_episodes
     if fresh_layout.n_episodes != len(slots):
         raise ValueError(f"{len(slots)} slots to replace, but {fresh_layout.n_episodes} fresh episodes")
     fresh = dict(zip(slots.tolist(), range(len(slots)), strict=True))
     pieces = [(fresh_layout, fresh_state, fresh[i]) if i in fresh else (layout, state, i) for i in range(n)]
+    held = {id(model): w for w, model in enumerate(layout.models)}
+    if layout.all_eager and all(id(model) in held for model in fresh_layout.models):
+        # Worlds the batch holds already (a world file's, which every episode plays): point at them.
+        world_of = layout.world_of.copy()
+        world_of[slots] = [held[id(fresh_layout.model(k))] for k in range(len(slots))]
+        same = Layout(layout.models, world_of, arrays=layout.arrays)
+        same.growth = layout.growth
+        return same, _regrouped_state(pieces)
     if not appendable(layout, fresh_layout):
         rebuilt, rebuilt_state = regroup(pieces)
         return with_room(rebuilt), rebuilt_state

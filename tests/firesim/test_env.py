@@ -261,14 +261,20 @@ def test_vector_actions_are_checked():
         vector_env(0)
 
 
-def test_replaced_episodes_carry_on_exactly_as_regrouped_ones():
+@pytest.mark.parametrize("worlds", ["fresh", "few"])
+def test_replaced_episodes_carry_on_exactly_as_regrouped_ones(worlds):
     """`batch.replaced` (fresh worlds appended to the batch's arrays) against `regroup` (all
-    rebuilt), over a chain of replacements long enough to drop dead worlds, and after branching."""
+    rebuilt), over a chain of replacements long enough to drop dead worlds, and after branching;
+    with a fresh world for every episode, and with episodes drawn from a few worlds (as a world
+    file's are), often ones the batch holds already."""
     config = SimConfig()
     seeds = iter(range(100, 200))
+    few = [WorldModel(make_simulation(seed, config).world, config) for seed in (7, 8, 9, 10)]
 
     def make():
         seed = next(seeds)
+        if worlds == "few":
+            return few[seed % 4], seed
         return WorldModel(make_simulation(seed, config).world, config), seed
 
     models = [make() for _ in range(3)]
