@@ -26,7 +26,6 @@ from firesim.world.grid import EAGER_LIMIT, Grid
 # Neighbour offsets (d_row, d_col); the first four are orthogonal, the last four diagonal.
 _OFFSETS = np.array([(0, 1), (1, 0), (0, -1), (-1, 0), (1, 1), (1, -1), (-1, -1), (-1, 1)])
 _CELLS_PER_THREAD = 50_000  # field cells worth handing to a thread of their own
-_DIAGONAL_NEEDS = {4: (0, 1), 5: (1, 2), 6: (2, 3), 7: (3, 0)}  # orthogonal moves a diagonal passes
 
 
 class NavigationFields:
@@ -37,24 +36,14 @@ class NavigationFields:
         self.centroids, self.radii = centroids, radii
         rows, cols = grid.shape
         passable = grid.passable
-        padded = np.zeros((rows + 2, cols + 2), dtype=bool)
-        padded[1:-1, 1:-1] = passable
         # moves[cell, k]: may an agent step from `cell` to its k-th neighbour?
-        moves = np.zeros((rows, cols, 8), dtype=bool)
-        for k, (dr, dc) in enumerate(_OFFSETS):
-            moves[:, :, k] = padded[1 + dr:rows + 1 + dr, 1 + dc:cols + 1 + dc]
-        for k, (a, b) in _DIAGONAL_NEEDS.items():
-            moves[:, :, k] &= moves[:, :, a] & moves[:, :, b]
-        self.moves = moves.reshape(rows * cols, 8)
-        self.move_mask = np.packbits(self.moves, axis=1, bitorder="little")[:, 0]  # bit k: moves[:, k]
-        neighbour = np.arange(rows * cols)[:, None] + _OFFSETS[:, 0] * cols + _OFFSETS[:, 1]
-        self.neighbour = np.where(self.moves, neighbour, 0)
+        self.moves, self.move_mask, self.neighbour = _moves(passable, _OFFSETS)
         self.step_length = np.where(np.arange(8) < 4, grid.cell, grid.cell * math.sqrt(2.0))
         self._step_offset = (_OFFSETS[:, 0] * cols + _OFFSETS[:, 1]).astype(np.int64)  # flat index of each move
         # An agent pushed onto a blocked cell heads for the nearest passable one.
         _, (near_r, near_c) = distance_transform_edt(~passable, return_indices=True)
         self.nearest_passable = (near_r * cols + near_c).ravel()
-        self.centres = grid.centres(np.arange(rows * cols))
+        self.centres = _centres(rows, cols, grid.cell)  # grid.centres of every cell, in one pass
         ring_cells = [np.asarray(r, dtype=np.int64) for r in grid.reach]
         self._ring_start = np.concatenate([[0], np.cumsum([r.size for r in ring_cells])]).astype(np.int64)
         self._ring_cells = np.concatenate(ring_cells) if ring_cells else np.empty(0, np.int64)
@@ -114,6 +103,44 @@ class NavigationFields:
             travel_row(self.fields, self.field_start, known, buildings, int(cell), self.nearest_passable, self.centres,
                        centroids, radii, self.grid.cell, out[a])
         return out
+
+
+@njit(cache=True, nogil=True)
+def _moves(passable, offsets):  # pragma: no cover - compiled
+    """(cells, 8) whether each move is open (its neighbour passable, and a diagonal's two
+    orthogonal neighbours too), the same as bits of a byte, and the neighbour each open move
+    reaches (0 where closed)."""
+    rows, cols = passable.shape
+    moves = np.empty((rows * cols, 8), dtype=np.bool_)
+    mask = np.empty(rows * cols, dtype=np.uint8)
+    neighbour = np.empty((rows * cols, 8), dtype=np.int64)
+    open_ = np.empty(8, dtype=np.bool_)
+    for r in range(rows):
+        for c in range(cols):
+            cell = r * cols + c
+            for k in range(8):
+                nr, nc = r + offsets[k, 0], c + offsets[k, 1]
+                open_[k] = 0 <= nr < rows and 0 <= nc < cols and passable[nr, nc]
+            for k in range(4, 8):  # a diagonal needs the two orthogonal moves it passes between: 4 needs 0 and 1, ...
+                open_[k] = open_[k] and open_[k - 4] and open_[(k - 3) % 4]
+            bits = 0
+            for k in range(8):
+                moves[cell, k] = open_[k]
+                neighbour[cell, k] = cell + offsets[k, 0] * cols + offsets[k, 1] if open_[k] else 0
+                if open_[k]:
+                    bits |= 1 << k
+            mask[cell] = bits
+    return moves, mask, neighbour
+
+
+@njit(cache=True, nogil=True)
+def _centres(rows, cols, cell):  # pragma: no cover - compiled
+    out = np.empty((rows * cols, 2))
+    for r in range(rows):
+        for c in range(cols):
+            out[r * cols + c, 0] = (c + 0.5) * cell
+            out[r * cols + c, 1] = (r + 0.5) * cell
+    return out
 
 
 @njit(cache=True, nogil=True)

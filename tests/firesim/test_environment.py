@@ -128,6 +128,29 @@ def test_fields_computed_outside_the_batch_change_none_of_its_episodes(monkeypat
     assert model.navigation.fields is not first  # it did grow
 
 
+def test_the_moves_are_their_definition_on_random_grids():
+    """The compiled moves: a move is open when its neighbour is passable (a diagonal also needs
+    the two orthogonal neighbours it passes between), as numpy's shifted masks say."""
+    rng = np.random.default_rng(1)
+    offsets = navigation._OFFSETS
+    for trial in range(30):
+        rows, cols = (int(n) for n in rng.integers(1, 30, size=2))
+        passable = rng.random((rows, cols)) < rng.uniform(0.2, 1.0)
+        padded = np.zeros((rows + 2, cols + 2), dtype=bool)
+        padded[1:-1, 1:-1] = passable
+        want = np.stack([padded[1 + dr:rows + 1 + dr, 1 + dc:cols + 1 + dc] for dr, dc in offsets], axis=-1)
+        for k, (a, b) in {4: (0, 1), 5: (1, 2), 6: (2, 3), 7: (3, 0)}.items():
+            want[:, :, k] &= want[:, :, a] & want[:, :, b]
+        want = want.reshape(rows * cols, 8)
+        grid = Grid(2.0, (rows, cols), np.full((rows, cols), -1, np.int32), passable, ())
+        nav = navigation.NavigationFields(grid)
+        np.testing.assert_array_equal(nav.moves, want, err_msg=f"grid {trial}")
+        np.testing.assert_array_equal(nav.move_mask, np.packbits(want, axis=1, bitorder="little")[:, 0])
+        reached = np.arange(rows * cols)[:, None] + offsets[:, 0] * cols + offsets[:, 1]
+        np.testing.assert_array_equal(nav.neighbour, np.where(want, reached, 0))
+        np.testing.assert_array_equal(nav.centres, grid.centres(np.arange(rows * cols)))
+
+
 def test_navigation_fields_are_scipys_dijkstra_on_random_grids():
     rng = np.random.default_rng(0)
     for trial in range(20):
