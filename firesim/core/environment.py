@@ -192,21 +192,21 @@ class Layout:
         if not self.models:
             raise ValueError("a batch needs at least one world")
         self.config = self.models[0].config
-        if any(m.config != self.config for m in self.models):
+        if any(m.config is not self.config and m.config != self.config for m in self.models):
             raise ValueError("every world of a batch must be built with the same settings")
         self.world_of = np.arange(len(self.models)) if world_of is None else np.asarray(world_of, dtype=np.int64)
-        sizes = [m.world.n_buildings for m in self.models]
-        cells = [m.fire_grid.n_cells for m in self.models]
         # A batch of one world (one episode, a paired trial, a vector env on one town) uses its
         # world's fields in place; a batch of several keeps them end to end in one array.
         self._shares_fields = len(self.models) == 1
-        self._field_parts = [m.navigation.fields[: m.navigation.known * m.grid.n_cells] for m in self.models]
-        self.arrays = _batch_arrays(self.models, self._field_parts, self._shares_fields) if arrays is None else arrays
+        if arrays is None:
+            field_parts = [m.navigation.fields[: m.navigation.known * m.grid.n_cells] for m in self.models]
+            arrays = _batch_arrays(self.models, field_parts, self._shares_fields)
+        self.arrays = arrays
         self.growth = None  # the buffers `batch.replaced` appends to, when it made this layout
         self._fields_used = self.arrays.fields.size
-        episode_sizes = [sizes[w] for w in self.world_of]
-        self.episode_b_start = _starts(episode_sizes)
-        self.episode_c_start = _starts([cells[w] for w in self.world_of])
+        # Each episode's rows in the per-building and per-cell state: its world's buildings and cells.
+        self.episode_b_start = _starts(np.diff(self.arrays.b_start)[self.world_of])
+        self.episode_c_start = _starts(np.diff(self.arrays.c_start)[self.world_of])
         self.all_eager = bool(self.arrays.eager.all())
         self.episodes = np.arange(self.n_episodes)
         # Episodes ticked on each core (`threads`): a thread's start costs more than a small batch's tick.

@@ -61,8 +61,9 @@ class EnvSettings:
 
         return None if self.world == "random" else load_world(self.world)
 
-    @property
+    @functools.cached_property
     def config(self) -> SimConfig:
+        """One object for every world the env builds (a batch compares its worlds' settings)."""
         return replace(SimConfig(), n_agents=self.agents, ticks=self.ticks)
 
     @property
