@@ -71,9 +71,12 @@ def batch_speed(episodes: int, ticks: int = 500) -> float:
     return episodes * ticks / (time.perf_counter() - start)
 
 
-def vector_env_speed(num_envs: int, steps: int = 200) -> dict:
+def vector_env_speed(num_envs: int, steps: int = 200, settle: int = 0) -> dict:
     """Env-steps per second of the Gymnasium vector env under random actions (one env-step is
-    one episode's tick, observations built); set-up and the first reset not counted."""
+    one episode's tick, observations built); set-up, the first reset and `settle` steps before
+    the timed ones not counted. With settle=500 (an episode's length) every slot has ended once
+    and the fresh episodes' restarts are spread as in a long training run; `restarts` counts
+    those in the timed steps."""
     from firesim.rl.pettingzoo_env import vector_env
 
     venv = vector_env(num_envs)
@@ -81,12 +84,15 @@ def vector_env_speed(num_envs: int, steps: int = 200) -> dict:
     venv.reset(seed=0)
     reset_s = time.perf_counter() - start
     venv.action_space.seed(0)
+    for _ in range(settle):
+        venv.step(venv.action_space.sample())
+    begun = int(venv.episode_ids.sum())
     actions = [venv.action_space.sample() for _ in range(steps)]
     start = time.perf_counter()
     for action in actions:
         venv.step(action)
     return {"num_envs": num_envs, "env_steps_per_s": num_envs * steps / (time.perf_counter() - start),
-            "reset_s": reset_s}
+            "reset_s": reset_s, "restarts": int(venv.episode_ids.sum()) - begun}
 
 
 def cartpole_speeds(num_envs: int = 64, steps: int = 300, seconds: float = 2.0) -> dict:
@@ -229,6 +235,10 @@ def _core_speeds(result: dict, say: Callable[[str], None]) -> None:
     for entry in result["vector_env_steps_per_s"]:
         say(f"  Gymnasium vector env of {entry['num_envs']}: {entry['env_steps_per_s']:,.0f} env-steps/s "
             f"(reset {entry['reset_s']:.1f} s)")
+    steady = vector_env_speed(64, steps=500, settle=500)
+    result["vector_env_steady_steps_per_s"] = steady["env_steps_per_s"]
+    say(f"  the same of 64 once every episode has ended once (as in a long run; {steady['restarts']} fresh towns "
+        f"in 500 steps): {steady['env_steps_per_s']:,.0f} env-steps/s")
     result.update(cartpole_speeds())
     fire64 = result["vector_env_steps_per_s"][0]["env_steps_per_s"]
     say(f"  reference, Gymnasium CartPole-v1: {result['cartpole_steps_per_s']:,.0f} steps/s (one env; the paper "
