@@ -613,7 +613,7 @@ def _burn(arrays, world_of, episode_c_start, episode_b_start, episodes, fuel, in
         k0, d0 = arrays.k_start[w], arrays.k_data_start[w]
         firemodel.advance_cells(fuel[c0:c1], intensity[c0:c1], arrays.k_indptr[k0:k0 + n_cells + 1],
                                 arrays.k_indices[d0:], arrays.k_weights[d0:], draws[c0:c1], suppression, constants,
-                                new_fuel[c0:c1], new_intensity[c0:c1], np.empty(n_cells))
+                                new_fuel[c0:c1], new_intensity[c0:c1], np.empty(n_cells), building_of_cell)
         for b in range(n_buildings):
             first, count = arrays.first_cell[wb0 + b], arrays.cell_count[wb0 + b]
             total, lit = 0.0, False

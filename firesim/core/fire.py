@@ -173,7 +173,7 @@ def advance(fuel: np.ndarray, intensity: np.ndarray, fire_grid: FireGrid, params
     kernel = fire_grid.kernel
     for r in range(rows_fuel.shape[0]):
         advance_cells(rows_fuel[r], rows_intensity[r], kernel.indptr, kernel.indices, kernel.data, rows_draws[r],
-                      rows_suppression[r], constants, new_fuel[r], new_intensity[r], heat)
+                      rows_suppression[r], constants, new_fuel[r], new_intensity[r], heat, fire_grid.building_of_cell)
     return new_fuel.reshape(np.shape(fuel)), new_intensity.reshape(np.shape(fuel))
 
 
@@ -184,20 +184,36 @@ def update_constants(params: FireParams, dt: float) -> np.ndarray:
 
 @njit(cache=True, nogil=True)
 def advance_cells(fuel, intensity, indptr, indices, weights, draws, suppression, constants, new_fuel,
-                  new_intensity, heat):  # pragma: no cover - compiled
+                  new_intensity, heat, building_of_cell):  # pragma: no cover - compiled
     """One fire update of n cells, from the previous state at once, into new_fuel and new_intensity.
 
     Heat is gathered from the burning cells only (the kernel is symmetric, so row j holds what
     cell j sends), in increasing j for every receiving cell: the same sum, term by term, as the
     full sparse product, at a cost that follows the fire rather than the town.
+
+    Heat is read only where a cell may ignite (unburnt, with fuel), so a burning cell sends
+    none when no cell of its row may: its row's cells lie in a run of buildings (cells come
+    grouped by building, `building_of_cell` never decreasing, and a row is in increasing cell
+    order), and a run holding no such cell is seen at once from running counts per building.
+    Most of a big fire's cells are inside it; skipping them leaves every heat that is read the
+    same sum, term by term (the heat elsewhere is left partial: `heat` is work space).
     """
     n = fuel.size
     heat[:n] = 0.0
+    n_buildings = building_of_cell[n - 1] + 1 if n else 0
+    open_before = np.zeros(n_buildings + 1, dtype=np.int64)  # cells that may ignite in buildings < b
+    for i in range(n):
+        if not intensity[i] > 0.0 and fuel[i] > 0.0:
+            open_before[building_of_cell[i] + 1] += 1
+    for b in range(n_buildings):
+        open_before[b + 1] += open_before[b]
     for j in range(n):
         level = intensity[j]
-        if level > 0.0:
-            for k in range(indptr[j], indptr[j + 1]):
-                heat[indices[k]] += weights[k] * level
+        if level > 0.0 and indptr[j + 1] > indptr[j]:
+            first, last = building_of_cell[indices[indptr[j]]], building_of_cell[indices[indptr[j + 1] - 1]]
+            if open_before[last + 1] > open_before[first]:
+                for k in range(indptr[j], indptr[j + 1]):
+                    heat[indices[k]] += weights[k] * level
     maybe = 0
     for i in range(n):
         new_fuel[i], new_intensity[i], ignitable = _burn_cell(fuel[i], intensity[i], heat[i], draws[i],

@@ -195,7 +195,8 @@ def test_lockstep_futures_are_each_cell_update_alone():
             one_fuel, one_intensity = np.empty(n), np.empty(n)
             suppression = crews[fg.building_of_cell, r] * 0.07
             advance_cells(fuel[:, r].copy(), intensity[:, r].copy(), k.indptr, k.indices, k.data,
-                          draws[sample_of[r]].copy(), suppression, constants, one_fuel, one_intensity, np.empty(n))
+                          draws[sample_of[r]].copy(), suppression, constants, one_fuel, one_intensity, np.empty(n),
+                          fg.building_of_cell)
             np.testing.assert_array_equal(new_fuel[:, r], one_fuel)
             np.testing.assert_array_equal(new_intensity[:, r], one_intensity)
             burning = np.bincount(fg.building_of_cell, one_intensity > 0, fg.n_buildings) > 0
@@ -205,13 +206,34 @@ def test_lockstep_futures_are_each_cell_update_alone():
         assert ignited.any()  # ignitions happened: the gathered heat was tested
 
 
-def test_the_update_is_the_sparse_product_model_exactly():
-    """The compiled update against the model written with whole-array numpy (DESIGN §4)."""
-    _, fg = fire_grid_of(calibration_world())
+def _fire_by_building(fg, rng):
+    """A state as fires leave towns: each building intact, burning throughout, burnt out, or
+    mixed, so that many burning cells have no cell that may ignite within their reach."""
+    modes = rng.integers(0, 4, fg.n_buildings)[fg.building_of_cell]
+    fuel = np.where(modes == 2, 0.0, rng.uniform(0.05, 1.0, fg.n_cells))
+    intensity = np.where(modes == 1, rng.uniform(0.01, 1.0, fg.n_cells), 0.0)
+    mixed = modes == 3
+    fuel[mixed] = np.where(rng.random(mixed.sum()) < 0.3, 0.0, fuel[mixed])
+    intensity[mixed] = np.where(rng.random(mixed.sum()) < 0.5, rng.random(mixed.sum()), 0.0)
+    return fuel, intensity
+
+
+@pytest.mark.parametrize("states", ["scattered", "by building"])
+def test_the_update_is_the_sparse_product_model_exactly(states):
+    """The compiled update against the model written with whole-array numpy (DESIGN §4): with
+    fire scattered over the cells, and by building, where the update skips the burning cells
+    that have nothing within reach that may ignite (on the calibration town and generated ones)."""
     rng = np.random.default_rng(5)
-    for _ in range(50):
-        fuel = np.where(rng.random(fg.n_cells) < 0.1, 0.0, rng.random(fg.n_cells))
-        intensity = np.where(rng.random(fg.n_cells) < 0.3, rng.random(fg.n_cells), 0.0)
+    grids = [fire_grid_of(calibration_world())[1]]
+    grids += [fire_grid_of(generate_world(n, np.random.default_rng(n)))[1] for n in (6, 18, 40)]
+    ignited = inside = 0
+    for trial in range(80):
+        fg = grids[trial % len(grids)]
+        if states == "scattered":
+            fuel = np.where(rng.random(fg.n_cells) < 0.1, 0.0, rng.random(fg.n_cells))
+            intensity = np.where(rng.random(fg.n_cells) < 0.3, rng.random(fg.n_cells), 0.0)
+        else:
+            fuel, intensity = _fire_by_building(fg, rng)
         draws = rng.random(fg.n_cells)
         suppression = np.where(rng.random(fg.n_cells) < 0.2, 0.14, 0.0)
         burning = intensity > 0
@@ -227,6 +249,11 @@ def test_the_update_is_the_sparse_product_model_exactly():
         got_fuel, got_intensity = firemodel.advance(fuel, intensity, fg, PARAMS, draws, suppression)
         np.testing.assert_array_equal(got_fuel, want_fuel)
         np.testing.assert_array_equal(got_intensity, want_intensity)
+        ignited += int((ignites).sum())
+        reaches_ignitable = (fg.kernel @ (~burning & (fuel > 0)).astype(float)) > 0
+        inside += int((burning & ~reaches_ignitable).sum())
+    assert ignited > 100  # the heat decided ignitions
+    assert inside > 1000 or states == "scattered"  # the update had burning cells to skip
 
 
 def _kernel_by_kd_tree(grid, fg, params):
