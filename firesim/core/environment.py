@@ -531,6 +531,15 @@ def _aftershocks(layout: Layout, episode: int, count: int, rng: np.random.Genera
     stream meet the same aftershocks; a strike on a burnt or burning cell does nothing.
     """
     params, fire_grid = layout.config.fire, layout.model(episode).fire_grid
+    if count == 1:  # nearly always: the same two draws as the arrays', without numpy's overhead for them
+        building = int(rng.integers(fire_grid.n_buildings))
+        cell = int(layout.episode_c_start[episode] + fire_grid.first_cell[building]
+                   + int(rng.random() * fire_grid.cell_count[building]))
+        if not (fuel[cell] > 0.0 and intensity[cell] == 0.0):
+            return np.empty(0, dtype=np.int64)
+        intensity[cell] = params.ignition_intensity
+        burning[layout.episode_b_start[episode] + building] = True
+        return np.array([building], dtype=np.int64)
     buildings = rng.integers(fire_grid.n_buildings, size=count)
     offsets = (rng.random(count) * fire_grid.cell_count[buildings]).astype(np.int64)
     cells = layout.episode_c_start[episode] + fire_grid.first_cell[buildings] + offsets

@@ -287,3 +287,39 @@ def test_compiled_draws_are_the_generators_own(lam):
                                                            in zip(theirs, starts[:-1], starts[1:], strict=True)]))
         np.testing.assert_array_equal(streams.poisson_counts(ours, lam), [g.poisson(lam) for g in theirs])
     assert [g.bit_generator.state for g in ours] == [g.bit_generator.state for g in theirs]
+
+
+def test_one_aftershock_strikes_as_the_arrays_draw_it():
+    """The one-strike path of `_aftershocks` takes the same draws from the stream as the arrays'
+    path (numpy's bounded integers and uniforms, size 1) and leaves the same state."""
+    config = SimConfig()
+    layout = Layout([WorldModel(make_simulation(s, config).world, config) for s in (3, 4)], [0, 1, 0])
+    rng = np.random.default_rng(11)
+    struck_some = missed_some = False
+    for _ in range(300):
+        episode = int(rng.integers(3))
+        n_cells, n_buildings = int(layout.episode_c_start[-1]), int(layout.episode_b_start[-1])
+        fuel = np.where(rng.random(n_cells) < 0.3, 0.0, rng.random(n_cells))
+        intensity = np.where(rng.random(n_cells) < 0.3, rng.random(n_cells), 0.0)
+        burning = rng.random(n_buildings) < 0.2
+        seed = int(rng.integers(2**32))
+        got = [a.copy() for a in (intensity, burning)]
+        stream = np.random.default_rng(seed)
+        struck = environment._aftershocks(layout, episode, 1, stream, fuel, *got)
+        # The arrays' path, written out.
+        fire_grid, want = layout.model(episode).fire_grid, [a.copy() for a in (intensity, burning)]
+        expected_stream = np.random.default_rng(seed)
+        buildings = expected_stream.integers(fire_grid.n_buildings, size=1)
+        offsets = (expected_stream.random(1) * fire_grid.cell_count[buildings]).astype(np.int64)
+        cells = layout.episode_c_start[episode] + fire_grid.first_cell[buildings] + offsets
+        takes = (fuel[cells] > 0.0) & (intensity[cells] == 0.0)
+        want[0][cells[takes]] = config.fire.ignition_intensity
+        want[1][layout.episode_b_start[episode] + buildings[takes]] = True
+        np.testing.assert_array_equal(struck, buildings[takes])
+        assert struck.dtype == np.int64
+        for g, w in zip(got, want, strict=True):
+            np.testing.assert_array_equal(g, w)
+        assert stream.random() == expected_stream.random()  # the stream goes on alike
+        struck_some |= bool(takes.any())
+        missed_some |= not takes.any()
+    assert struck_some and missed_some
