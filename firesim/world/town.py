@@ -110,11 +110,13 @@ def generate_world(n_buildings: int, rng: np.random.Generator, layout: TownLayou
     chosen = rng.choice(slots, size=n_blocks, replace=False)
     counts = 1 + rng.multinomial(n_buildings - n_blocks, np.full(n_blocks, 1.0 / n_blocks))
 
+    from firesim.world.blocks import fill_block  # compiled: loaded when a town is generated
+
     rects: list[np.ndarray] = []  # (x0, y0, x1, y1)
     for slot, count in zip(chosen, counts, strict=True):
         bx = (slot % per_side) * pitch + layout.street_width / 2
         by = (slot // per_side) * pitch + layout.street_width / 2
-        rects.extend(_fill_block(bx, by, block_side, int(count), rng, layout))
+        rects.extend(fill_block(bx, by, block_side, int(count), rng, layout))
     buildings = tuple(
         Building(f"b{i}", geometry.rectangle(((r[0] + r[2]) / 2, (r[1] + r[3]) / 2), (r[2] - r[0], r[3] - r[1])))
         for i, r in enumerate(rects)
@@ -122,35 +124,6 @@ def generate_world(n_buildings: int, rng: np.random.Generator, layout: TownLayou
     fires = tuple(buildings[i].id for i in rng.choice(len(buildings), size=min(layout.initial_fires,
                                                                                 len(buildings)), replace=False))
     return World(size=(side, side), buildings=buildings, fires=fires)
-
-
-_CROWDED_ATTEMPTS = 20_000  # draws before a full block lets its buildings shrink below min_side
-_SMALLEST_SIDE = 1.0  # metres
-
-
-def _fill_block(x0: float, y0: float, side: float, count: int, rng: np.random.Generator,
-                layout: TownLayout) -> list[np.ndarray]:
-    """Place `count` non-overlapping rectangles (at least min_gap apart) in a square block."""
-    placed: list[np.ndarray] = []
-    max_side, min_side = layout.max_side, layout.min_side
-    attempts = 0
-    while len(placed) < count:
-        attempts += 1
-        if attempts % 200 == 0:  # crowded block: make the remaining buildings smaller
-            max_side = max(min_side, max_side * 0.8)
-        if attempts % _CROWDED_ATTEMPTS == 0:  # a block too full even for the smallest: allow smaller still
-            min_side = max(min_side * 0.5, _SMALLEST_SIDE)
-            if min_side == _SMALLEST_SIDE and attempts > 4 * _CROWDED_ATTEMPTS:
-                raise WorldError(f"cannot place {count} buildings in a block of {side:.0f} m")
-        w, h = rng.uniform(min_side, max_side, size=2)
-        x = rng.uniform(x0, x0 + side - w)
-        y = rng.uniform(y0, y0 + side - h)
-        rect = np.array([x, y, x + w, y + h])
-        gap = layout.min_gap
-        if all(rect[0] >= o[2] + gap or rect[2] <= o[0] - gap or rect[1] >= o[3] + gap or rect[3] <= o[1] - gap
-               for o in placed):
-            placed.append(rect)
-    return placed
 
 
 __all__ = ["Building", "World", "WorldError", "TownLayout", "generate_world", "town_side"]

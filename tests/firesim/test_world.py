@@ -47,6 +47,63 @@ def test_generation_is_seeded():
     assert not all(x.footprint.equals_exact(y.footprint, 0.0) for x, y in zip(a.buildings, c.buildings, strict=True))
 
 
+def _fill_block_in_python(x0, y0, side, count, rng, layout):
+    """The rejection sampler as it was written in Python, through the generator's methods."""
+    placed, max_side, min_side, attempts = [], layout.max_side, layout.min_side, 0
+    while len(placed) < count:
+        attempts += 1
+        if attempts % 200 == 0:
+            max_side = max(min_side, max_side * 0.8)
+        if attempts % 20_000 == 0:
+            min_side = max(min_side * 0.5, 1.0)
+            if min_side == 1.0 and attempts > 80_000:
+                return "crowded"
+        w, h = rng.uniform(min_side, max_side, size=2)
+        try:
+            x, y = rng.uniform(x0, x0 + side - w), rng.uniform(y0, y0 + side - h)
+        except ValueError:  # numpy: "high - low < 0", a building wider than the block
+            return "too small"
+        rect = np.array([x, y, x + w, y + h])
+        gap = layout.min_gap
+        if all(rect[0] >= o[2] + gap or rect[2] <= o[0] - gap or rect[1] >= o[3] + gap or rect[3] <= o[1] - gap
+               for o in placed):
+            placed.append(rect)
+    return np.array(placed)
+
+
+@pytest.mark.parametrize("layout", [TownLayout(), TownLayout(buildings_per_block=12.0), TownLayout(max_side=30.0)])
+def test_compiled_blocks_draw_as_the_generators_methods(layout):
+    """The compiled block filler takes the same numbers from the town's generator as
+    `Generator.uniform` and places the same buildings, crowded blocks and refusals included;
+    the generator goes on alike."""
+    from firesim.world.blocks import fill_block
+    from firesim.world.town import WorldError
+
+    rng = np.random.default_rng(4)
+    refused = set()
+    for _ in range(40):
+        side, count = float(rng.uniform(3.0, 40.0)), int(rng.integers(1, 9))
+        x0, y0 = (float(v) for v in rng.uniform(0, 200, 2))
+        seed = int(rng.integers(2**32))
+        ours, theirs = np.random.default_rng(seed), np.random.default_rng(seed)
+        want = _fill_block_in_python(x0, y0, side, count, theirs, layout)
+        if isinstance(want, str):
+            with pytest.raises(WorldError, match="cannot place" if want == "crowded" else "narrower"):
+                fill_block(x0, y0, side, count, ours, layout)
+            refused.add(want)
+            continue
+        np.testing.assert_array_equal(fill_block(x0, y0, side, count, ours, layout), want)
+        assert ours.random() == theirs.random()
+    assert refused  # some blocks too small for their buildings were met
+
+
+def test_a_block_too_crowded_for_its_buildings_is_refused():
+    from firesim.world.town import WorldError
+
+    with pytest.raises(WorldError, match="cannot place 35 buildings in a block of 45 m"):
+        generate_world(120, np.random.default_rng(0), TownLayout(buildings_per_block=30.0, max_side=20.0))
+
+
 def test_large_towns_grow_the_world():
     world = generate_world(1000, np.random.default_rng(0))
     assert world.n_buildings == 1000 and world.size[0] > 1000
