@@ -196,10 +196,42 @@ def advance_cells(fuel, intensity, indptr, indices, weights, draws, suppression,
     grouped by building, `building_of_cell` never decreasing, and a row is in increasing cell
     order), and a run holding no such cell is seen at once from running counts per building.
     Most of a big fire's cells are inside it; skipping them leaves every heat that is read the
-    same sum, term by term (the heat elsewhere is left partial: `heat` is work space).
+    same sum, term by term (the heat elsewhere is left partial: `heat` is work space). A small
+    fire (under an eighth of the cells) is not searched: finding its inside costs more than it saves.
     """
     n = fuel.size
     heat[:n] = 0.0
+    lit = 0
+    for i in range(n):  # a reduction alone, so that it vectorises
+        lit += intensity[i] > 0.0
+    if lit * _SKIP_FROM < n:  # a small fire: too few cells inside it to pay for finding them
+        for j in range(n):
+            level = intensity[j]
+            if level > 0.0:
+                for k in range(indptr[j], indptr[j + 1]):
+                    heat[indices[k]] += weights[k] * level
+    else:
+        _send_heat_from_the_edges(fuel, intensity, indptr, indices, weights, heat, building_of_cell)
+    maybe = 0
+    for i in range(n):
+        new_fuel[i], new_intensity[i], ignitable = _burn_cell(fuel[i], intensity[i], heat[i], draws[i],
+                                                              suppression[i], constants)
+        maybe += ignitable
+    if maybe:
+        for i in range(n):
+            if _ignites(fuel[i], intensity[i], heat[i], draws[i], constants):
+                new_intensity[i] = constants[4]
+
+
+_SKIP_FROM = 8  # burning cells, as a share of all (1/8), from which a fire's inside is skipped
+
+
+@njit(cache=True, nogil=True)
+def _send_heat_from_the_edges(fuel, intensity, indptr, indices, weights, heat,
+                              building_of_cell):  # pragma: no cover - compiled
+    """The heat of `advance_cells` from the burning cells with a cell that may ignite in the run
+    of buildings their kernel row spans (the others' heat is never read)."""
+    n = fuel.size
     n_buildings = building_of_cell[n - 1] + 1 if n else 0
     open_before = np.zeros(n_buildings + 1, dtype=np.int64)  # cells that may ignite in buildings < b
     for i in range(n):
@@ -214,15 +246,6 @@ def advance_cells(fuel, intensity, indptr, indices, weights, draws, suppression,
             if open_before[last + 1] > open_before[first]:
                 for k in range(indptr[j], indptr[j + 1]):
                     heat[indices[k]] += weights[k] * level
-    maybe = 0
-    for i in range(n):
-        new_fuel[i], new_intensity[i], ignitable = _burn_cell(fuel[i], intensity[i], heat[i], draws[i],
-                                                              suppression[i], constants)
-        maybe += ignitable
-    if maybe:
-        for i in range(n):
-            if _ignites(fuel[i], intensity[i], heat[i], draws[i], constants):
-                new_intensity[i] = constants[4]
 
 
 @njit(cache=True, nogil=True)

@@ -218,7 +218,7 @@ def _fire_by_building(fg, rng):
     return fuel, intensity
 
 
-@pytest.mark.parametrize("states", ["scattered", "by building"])
+@pytest.mark.parametrize("states", ["scattered", "by building", "a small fire"])
 def test_the_update_is_the_sparse_product_model_exactly(states):
     """The compiled update against the model written with whole-array numpy (DESIGN §4): with
     fire scattered over the cells, and by building, where the update skips the burning cells
@@ -229,9 +229,10 @@ def test_the_update_is_the_sparse_product_model_exactly(states):
     ignited = inside = 0
     for trial in range(80):
         fg = grids[trial % len(grids)]
-        if states == "scattered":
+        if states != "by building":  # a small fire (under an eighth of the cells) is not searched for its inside
             fuel = np.where(rng.random(fg.n_cells) < 0.1, 0.0, rng.random(fg.n_cells))
-            intensity = np.where(rng.random(fg.n_cells) < 0.3, rng.random(fg.n_cells), 0.0)
+            share = 0.3 if states == "scattered" else 0.05
+            intensity = np.where(rng.random(fg.n_cells) < share, rng.random(fg.n_cells), 0.0)
         else:
             fuel, intensity = _fire_by_building(fg, rng)
         draws = rng.random(fg.n_cells)
@@ -252,7 +253,7 @@ def test_the_update_is_the_sparse_product_model_exactly(states):
         ignited += int((ignites).sum())
         reaches_ignitable = (fg.kernel @ (~burning & (fuel > 0)).astype(float)) > 0
         inside += int((burning & ~reaches_ignitable).sum())
-    assert ignited > 100  # the heat decided ignitions
+    assert ignited > (100 if states != "a small fire" else 20)  # the heat decided ignitions
     assert inside > 1000 or states == "scattered"  # the update had burning cells to skip
 
 
