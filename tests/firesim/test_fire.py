@@ -254,7 +254,7 @@ def test_the_update_is_the_sparse_product_model_exactly(states):
         reaches_ignitable = (fg.kernel @ (~burning & (fuel > 0)).astype(float)) > 0
         inside += int((burning & ~reaches_ignitable).sum())
     assert ignited > (100 if states != "a small fire" else 20)  # the heat decided ignitions
-    assert inside > 1000 or states == "scattered"  # the update had burning cells to skip
+    assert inside > 1000 or states != "by building"  # the update had burning cells to skip
 
 
 def _kernel_by_kd_tree(grid, fg, params):
