@@ -54,7 +54,7 @@ def poisson_counts(generators: Sequence[np.random.Generator], lam: float) -> np.
 
 
 @intrinsic
-def _call_next_double(typingctx, function, state):
+def call_next_double(typingctx, function, state):
     """next_double(state), called through its address."""
     def codegen(context, builder, signature, args):
         kind = ir.FunctionType(ir.DoubleType(), [ir.IntType(8).as_pointer()])
@@ -73,7 +73,7 @@ def compiled_poisson(lam: float) -> bool:
 def uniform_one(function, state, out, start, stop):  # pragma: no cover - compiled
     """out[start:stop] = the generator's next uniforms (`Generator.random`)."""
     for i in range(start, stop):
-        out[i] = _call_next_double(function, state)
+        out[i] = call_next_double(function, state)
 
 
 @njit(cache=True, nogil=True)
@@ -81,7 +81,7 @@ def poisson_one(function, state, limit):  # pragma: no cover - compiled
     """The generator's next Poisson count (numpy's random_poisson_mult); limit = exp(-lam)."""
     count, product = 0, 1.0
     while True:
-        product *= _call_next_double(function, state)
+        product *= call_next_double(function, state)
         if product > limit:
             count += 1
         else:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from firesim.core.streams import _call_next_double
+from firesim.core.streams import Streams, call_next_double
 from firesim.world.town import TownLayout, WorldError
 
 _CROWDED_ATTEMPTS = 20_000  # draws before a full block lets its buildings shrink below min_side
@@ -21,11 +21,8 @@ def fill_block(x0: float, y0: float, side: float, count: int, rng: np.random.Gen
                layout: TownLayout) -> np.ndarray:
     """(count, 4) non-overlapping rectangles (x0, y0, x1, y1), at least min_gap apart, placed in
     a square block by rejection sampling: each try draws a size, then a place."""
-    interface = rng.bit_generator.ctypes
-    import ctypes
-
-    next_double = ctypes.cast(interface.next_double, ctypes.c_void_p).value
-    placed, status = _fill(next_double, interface.state_address, float(x0), float(y0), float(side), int(count),
+    stream = Streams((rng,))
+    placed, status = _fill(stream.next_double[0], stream.states[0], float(x0), float(y0), float(side), int(count),
                            float(layout.max_side), float(layout.min_side), float(layout.min_gap))
     if status == _CROWDED:
         raise WorldError(f"cannot place {count} buildings in a block of {side:.0f} m")
@@ -53,16 +50,16 @@ def _fill(next_double, state, x0, y0, side, count, max_side, min_side, gap):  # 
             if min_side == _SMALLEST_SIDE and attempts > 4 * _CROWDED_ATTEMPTS:
                 return placed[:n], _CROWDED
         size_range = max_side - min_side
-        w = min_side + size_range * _call_next_double(next_double, state)
-        h = min_side + size_range * _call_next_double(next_double, state)
+        w = min_side + size_range * call_next_double(next_double, state)
+        h = min_side + size_range * call_next_double(next_double, state)
         x_range = (x0 + side - w) - x0
         if x_range < 0.0:
             return placed[:n], _TOO_SMALL
-        x = x0 + x_range * _call_next_double(next_double, state)
+        x = x0 + x_range * call_next_double(next_double, state)
         y_range = (y0 + side - h) - y0
         if y_range < 0.0:
             return placed[:n], _TOO_SMALL
-        y = y0 + y_range * _call_next_double(next_double, state)
+        y = y0 + y_range * call_next_double(next_double, state)
         x1, y1 = x + w, y + h
         apart = True
         for o in range(n):
