@@ -106,8 +106,13 @@ class Simulation:
 
     def step(self, targets: np.ndarray | None = None) -> None:
         """Advance one tick with these targets, or the controller's."""
-        chosen = self.decide() if targets is None else np.asarray(targets, dtype=np.int64)
         self.outside = targets is not None
+        if targets is None and isinstance(self.controller, MarketController):
+            stepped = self.controller.decide_and_step(self.layout, self.state)  # one compiled call
+            if stepped is not None:
+                self.state = stepped
+                return
+        chosen = self.decide() if targets is None else np.asarray(targets, dtype=np.int64)
         self.state = environment.step(self.layout, self.state, chosen[None, :])
 
     def price(self) -> TaskMarket:

@@ -16,6 +16,7 @@ from numba import njit
 
 from firesim.control.protocols import DefaultPolicy, PairwisePolicy, Policy
 from firesim.control.spacing import WAITING_APART, space_awards
+from firesim.core import environment
 from firesim.core.environment import Arrays, BatchState, Layout
 from firesim.core.features import FEATURE_NAMES, TaskFeatures, features_into
 from firesim.core.navigation import travel_row
@@ -101,6 +102,22 @@ class MarketController:
         if terms.spacing:
             self._wait_apart(layout, state, episodes, buffers, targets)
         return targets
+
+    def decide_and_step(self, layout: Layout, state: BatchState) -> BatchState | None:
+        """Decide for every episode of the batch and step it, in one compiled call for each part
+        of the episodes (`environment.step_compiled`): the state `decide` then `environment.step`
+        give, without the Python between them. None where that cannot be: a policy asked for its
+        bias per decision, a large world's fields computed as asked, spaces stepped through pymunk."""
+        terms = self.terms
+        if not terms.compiled or not layout.all_eager or not environment.compiled_tick(state):
+            return None
+        buffers = self._buffers_for(layout)
+        targets = np.empty(state.targets.shape, dtype=np.int64)
+        heading = np.empty(state.targets.shape, dtype=np.bool_)
+        market = (state.health, state.burning, state.asked, buffers.static, buffers.cached_count, buffers.tasks,
+                  buffers.n_tasks, buffers.travel, buffers.features, terms.weights, buffers.bias,
+                  layout.config.fire_reward, terms.spacing)
+        return environment.step_compiled(layout, state, _decide_and_tick, (market,), targets, heading)
 
     def _wait_apart(self, layout: Layout, state: BatchState, episodes: np.ndarray, buffers: Pricing,
                     targets: np.ndarray) -> None:
@@ -274,3 +291,27 @@ def _space_idle(arrays: Arrays, world_of, episode_b_start, episodes, n_tasks, ta
         space_awards(profits, centroids, spacing, won)
         for a in range(n_agents):
             targets[i, a] = tasks[b0 + won[a]] if won[a] != UNASSIGNED else UNASSIGNED
+
+
+@njit(cache=True, nogil=True)
+def _decide_and_tick(market, packed, statics, changing):  # pragma: no cover - compiled
+    """`MarketController.decide` of a job's episodes (a linear policy's market: `_price`,
+    `_allocate`, `_space_idle`) into its targets and heading, then their tick
+    (`environment._tick_job`). The positions are the state's until the tick moves them."""
+    health, burning, asked, static, cached_count, tasks, n_tasks, travel, features, weights, bias, fire_reward, \
+        spacing = market
+    arrays, world_of, episode_b_start, episodes, positions, speed, targets, heading = \
+        environment.decision_inputs(packed, statics, changing)
+    decided = np.empty((episodes.size, targets.shape[1]), dtype=np.int64)
+    _price(arrays, world_of, episode_b_start, episodes, health, burning, asked, positions, speed, static,
+           cached_count, tasks, n_tasks, travel, features)
+    _allocate(episode_b_start, episodes, n_tasks, tasks, burning, travel, features, weights, True, bias, fire_reward,
+              decided)
+    if spacing != 0.0:
+        _space_idle(arrays, world_of, episode_b_start, episodes, n_tasks, tasks, burning, travel, bias, spacing,
+                    decided)
+    for i in range(episodes.size):
+        for a in range(decided.shape[1]):
+            targets[episodes[i], a] = decided[i, a]
+            heading[episodes[i], a] = decided[i, a] != UNASSIGNED
+    environment._tick_job(packed, statics, changing)

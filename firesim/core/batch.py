@@ -7,11 +7,20 @@ decided together in one compiled pass; an expert decides for its own episode.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
 from firesim.core import environment
 from firesim.core.environment import Arrays, BatchState, Layout, WorldModel
+
+
+@runtime_checkable
+class DecidesInTheTick(Protocol):
+    """A controller that can decide inside the compiled tick (the market of a linear policy):
+    the next state of the whole batch, or None where it cannot."""
+
+    def decide_and_step(self, layout: Layout, state: BatchState) -> BatchState | None: ...
 
 
 def run_batch(layout: Layout, seeds: Sequence[int | np.random.SeedSequence], controllers: Sequence, ticks: int,
@@ -31,7 +40,12 @@ def run_batch(layout: Layout, seeds: Sequence[int | np.random.SeedSequence], con
 
 
 def step_all(layout: Layout, state: BatchState, plan: Sequence[tuple[object, np.ndarray]]) -> BatchState:
-    """One tick: every controller decides for its episodes, then the core steps them all."""
+    """One tick: every controller decides for its episodes, then the core steps them all (in
+    one compiled call where one market decides for every episode)."""
+    if len(plan) == 1 and len(plan[0][1]) == layout.n_episodes and isinstance(plan[0][0], DecidesInTheTick):
+        stepped = plan[0][0].decide_and_step(layout, state)
+        if stepped is not None:
+            return stepped
     targets = np.empty(state.targets.shape, dtype=np.int64)
     for controller, episodes in plan:
         targets[episodes] = controller.decide(layout, state, episodes)

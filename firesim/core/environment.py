@@ -26,7 +26,7 @@ from firesim.core import chipmunk, streams, threads
 from firesim.core import fire as firemodel
 from firesim.core.features import WorldGeometry, world_geometry
 from firesim.core.navigation import NavigationFields, next_waypoint
-from firesim.core.physics import ResponderPhysics, handles, static_pieces
+from firesim.core.physics import Handles, ResponderPhysics, handles, static_pieces
 from firesim.world.grid import DEFAULT_CELL, Grid, cell_of, rasterise
 from firesim.world.town import World, WorldError
 from market import UNASSIGNED
@@ -202,6 +202,7 @@ class Layout:
             field_parts = [m.navigation.fields[: m.navigation.known * m.grid.n_cells] for m in self.models]
             arrays = _batch_arrays(self.models, field_parts, self._shares_fields)
         self.arrays = arrays
+        self._packed_of: Arrays | None = None
         self.growth = None  # the buffers `batch.replaced` appends to, when it made this layout
         self._fields_used = self.arrays.fields.size
         # Each episode's rows in the per-building and per-cell state: its world's buildings and cells.
@@ -216,6 +217,14 @@ class Layout:
     @property
     def n_episodes(self) -> int:
         return len(self.world_of)
+
+    @property
+    def packed_arrays(self) -> tuple:
+        """`arrays` as a plain tuple (a compiled call types one in half the time of a NamedTuple;
+        the kernels rebuild it, `Arrays(*packed)`), made again when the arrays change."""
+        if self._packed_of is not self.arrays:
+            self._packed, self._packed_of = tuple(self.arrays), self.arrays
+        return self._packed
 
     def model(self, episode: int) -> WorldModel:
         return self.models[self.world_of[episode]]
@@ -337,9 +346,22 @@ class BatchState:
     bodies: tuple[ResponderPhysics, ...]
 
     def evolved(self, **changes) -> BatchState:
-        """`dataclasses.replace`, without its checks: the next tick's state, made every tick."""
+        """`dataclasses.replace`, without its checks."""
         state = object.__new__(BatchState)
         state.__dict__.update(self.__dict__, **changes)
+        return state
+
+    def ticked(self, fuel: np.ndarray, intensity: np.ndarray, health: np.ndarray, burning: np.ndarray,
+               positions: np.ndarray, targets: np.ndarray, working: np.ndarray, resting: np.ndarray,
+               struck: tuple[np.ndarray, ...]) -> BatchState:
+        """The next tick's state from this one (made every tick: without `evolved`'s keywords)."""
+        state = object.__new__(BatchState)
+        object.__setattr__(state, "__dict__", {
+            "tick": self.tick + 1, "fuel": fuel, "intensity": intensity, "health": health, "burning": burning,
+            "positions": positions, "targets": targets, "working": working, "resting": resting, "asked": self.asked,
+            "previous_burning": self.burning, "previous_health": self.health, "previous_targets": self.targets,
+            "struck": struck, "fire_rngs": self.fire_rngs, "aftershock_rngs": self.aftershock_rngs,
+            "bodies": self.bodies})
         return state
 
     def copy(self) -> BatchState:
@@ -380,9 +402,8 @@ def reset(layout: Layout, seeds: Sequence[int | np.random.SeedSequence]) -> Batc
 
 def step(layout: Layout, state: BatchState, targets: np.ndarray) -> BatchState:
     """Advance every episode one tick with these targets ((episodes, agents) building indices, -1 for none)."""
-    config, arrays = layout.config, layout.arrays
+    arrays = layout.arrays
     targets = np.asarray(targets, dtype=np.int64).reshape(state.targets.shape)
-    episodes = layout.episodes
     # In a large world a responder with no fire to fight waits where it is: walking it to the
     # nearest intact building would cost a navigation field over the whole town.
     heading = targets != UNASSIGNED
@@ -390,44 +411,129 @@ def step(layout: Layout, state: BatchState, targets: np.ndarray) -> BatchState:
         for e in np.flatnonzero(~arrays.eager[layout.world_of]):
             heading[e] &= state.burning[layout.buildings(e)][np.maximum(targets[e], 0)]
             layout.ask(state, e, targets[e][heading[e]])
-        arrays = layout.arrays
-    draws = np.empty(state.fuel.size)  # one draw per cell every tick keeps paired runs aligned
-    rate, none = config.fire.aftershock_rate * config.dt, np.empty(0, dtype=np.int64)
-    counts = np.zeros(layout.n_episodes, dtype=np.int64)
+    if not compiled_tick(state):
+        return _step_through_pymunk(layout, state, targets, heading)
+    return step_compiled(layout, state, _tick_job, (), targets, heading)
+
+
+def compiled_tick(state: BatchState) -> bool:
+    """Whether the state's pymunk spaces can be stepped from compiled code (`chipmunk`)."""
+    return handles(state.bodies).spaces is not None
+
+
+def step_compiled(layout: Layout, state: BatchState, kernel, leading: tuple, targets: np.ndarray,
+                  heading: np.ndarray) -> BatchState:
+    """The tick compiled: kernel(*leading, *job) for each part of the episodes, on the cores
+    (`threads`), where a job is `_tick_job`'s arguments (`tick_jobs`). The kernel is `_tick_job`
+    or a compiled caller of it that fills `targets` and `heading` first (the market's decision)."""
+    jobs, outputs = tick_jobs(layout, state, targets, heading, handles(state.bodies))
+    threads.run_all(kernel, [(*leading, *job) for job in jobs])
+    rate = layout.config.fire.aftershock_rate * layout.config.dt
+    if not streams.compiled_poisson(rate):
+        outputs.counts[:] = streams.poisson_counts(state.aftershock_rngs, rate)
+    return next_state(layout, state, targets, outputs)
+
+
+class TickOutputs(NamedTuple):
+    """What the compiled tick writes: the next state's arrays, and each episode's aftershock count."""
+
+    fuel: np.ndarray
+    intensity: np.ndarray
+    health: np.ndarray
+    burning: np.ndarray
+    positions: np.ndarray
+    working: np.ndarray
+    resting: np.ndarray
+    counts: np.ndarray
+
+
+def tick_jobs(layout: Layout, state: BatchState, targets: np.ndarray, heading: np.ndarray,
+              where: Handles) -> tuple[list[tuple], TickOutputs]:
+    """The arguments of `_tick_job` for each part of the episodes (`Layout.episode_parts`), and
+    the arrays it writes. `targets` and `heading` are read when the tick runs, so a compiled
+    caller may fill them first (the market's `_decide_and_tick`).
+
+    A job is three plain tuples (the batch's arrays, what stays the same from tick to tick, what
+    the tick reads and writes): a compiled call types a tuple's items in a third of the time it
+    takes for as many arguments, and the tick is called every tick."""
+    config = layout.config
+    n_cells, n_buildings = state.fuel.size, state.health.size
     positions, resting = state.positions.copy(), state.resting.copy()
+    outputs = TickOutputs(np.empty(n_cells), np.empty(n_cells), np.empty(n_buildings),
+                          np.empty(n_buildings, dtype=np.bool_), positions, np.empty(targets.shape, dtype=np.bool_),
+                          resting, np.zeros(layout.n_episodes, dtype=np.int64))
+    rate = config.fire.aftershock_rate * config.dt
+    fire, after = streams.streams(state.fire_rngs), streams.streams(state.aftershock_rngs)
+    statics = (layout.world_of, layout.episode_c_start, layout.episode_b_start, config.agent_speed, config.substeps,
+               config.dt / config.substeps, where.spaces, where.bodies, *chipmunk.LAYOUT, config.fire.suppression,
+               layout.fire_constants, fire.next_double, fire.states, after.next_double, after.states,
+               streams.compiled_poisson(rate), math.exp(-rate))
+    changing = (positions, targets, heading, resting, state.fuel, state.intensity, outputs.working, outputs.fuel,
+                outputs.intensity, outputs.health, outputs.burning, outputs.counts)
+    packed = layout.packed_arrays
+    return [(packed, statics, (part, *changing)) for part in layout.episode_parts], outputs
+
+
+@njit(cache=True, nogil=True)
+def decision_inputs(packed, statics, changing):  # pragma: no cover - compiled
+    """What a compiled decision inside the tick reads from a job (`tick_jobs`): the arrays,
+    world_of, episode_b_start, the episodes, the responders' positions (before they move) and
+    speed, and the targets and heading it is to write."""
+    return (Arrays(*packed), statics[0], statics[2], changing[0], changing[1], statics[3], changing[2],
+            changing[3])
+
+
+@njit(cache=True, nogil=True)
+def _tick_job(packed, statics, changing):  # pragma: no cover - compiled
+    """`_tick` on a job of `tick_jobs`."""
+    (world_of, episode_c_start, episode_b_start, speed, substeps, sub_dt, spaces, bodies, position_at, velocity_at,
+     space_step, suppression, constants, fire_next, fire_states, after_next, after_states, draw_counts,
+     limit) = statics
+    (episodes, positions, targets, heading, resting, fuel, intensity, working, new_fuel, new_intensity, health, burning,
+     counts) = changing
+    velocities, arrived = np.empty(positions.shape), np.zeros(targets.shape, dtype=np.bool_)  # work space
+    draws = np.empty(fuel.size)  # the episodes' slices are drawn into
+    _tick(Arrays(*packed), world_of, positions, targets, heading, speed, velocities, arrived, resting, substeps,
+          sub_dt, spaces, bodies, position_at, velocity_at, space_step, episode_c_start, episode_b_start, episodes,
+          fuel, intensity, draws, working, suppression, constants, new_fuel, new_intensity, health, burning,
+          fire_next, fire_states, after_next, after_states, draw_counts, limit, counts)
+
+
+def next_state(layout: Layout, state: BatchState, targets: np.ndarray, outputs: TickOutputs) -> BatchState:
+    """The state after the tick that wrote `outputs`: its aftershocks struck, the rest carried on."""
+    struck = (_NONE,) * layout.n_episodes
+    counts = outputs.counts
+    if np.count_nonzero(counts):  # a tenth of the time of counts.any() on a small array
+        hit = list(struck)
+        for e in np.flatnonzero(counts):
+            hit[e] = _aftershocks(layout, e, int(counts[e]), state.aftershock_rngs[e], outputs.fuel,
+                                  outputs.intensity, outputs.burning)
+        struck = tuple(hit)
+    return state.ticked(outputs.fuel, outputs.intensity, outputs.health, outputs.burning, outputs.positions, targets,
+                        outputs.working, outputs.resting, struck)
+
+
+_NONE = np.empty(0, dtype=np.int64)  # no building struck (never written: every struck array is fresh)
+
+
+def _step_through_pymunk(layout: Layout, state: BatchState, targets: np.ndarray, heading: np.ndarray) -> BatchState:
+    """`step` where the spaces cannot be stepped from compiled code: the same tick in parts."""
+    config, arrays = layout.config, layout.arrays
+    n_cells, n_buildings = state.fuel.size, state.health.size
+    draws = np.empty(n_cells)
+    streams.uniform_into(state.fire_rngs, layout.episode_c_start, draws)
+    positions = state.positions.copy()
     velocities, arrived = np.empty(positions.shape), np.zeros(targets.shape, dtype=bool)
-    working = np.empty(targets.shape, dtype=bool)
-    fuel, intensity = np.empty_like(state.fuel), np.empty_like(state.intensity)
-    health, burning = np.empty_like(state.health), np.empty_like(state.burning)
-    sub_dt, where = config.dt / config.substeps, handles(state.bodies)
-    if where.spaces is not None:  # the whole tick compiled, the episodes split over the cores
-        shared = (arrays, layout.world_of, positions, targets, heading, config.agent_speed, velocities, arrived,
-                  resting, config.substeps, sub_dt, where.spaces, where.bodies, *chipmunk.LAYOUT,
-                  layout.episode_c_start, layout.episode_b_start)
-        fire, after = streams.streams(state.fire_rngs), streams.streams(state.aftershock_rngs)
-        rest = (state.fuel, state.intensity, draws, working, config.fire.suppression, layout.fire_constants, fuel,
-                intensity, health, burning, fire.next_double, fire.states, after.next_double, after.states,
-                streams.compiled_poisson(rate), math.exp(-rate), counts)
-        threads.run_all(_tick, [(*shared, part, *rest) for part in layout.episode_parts])
-        if not streams.compiled_poisson(rate):
-            counts = streams.poisson_counts(state.aftershock_rngs, rate)
-    else:
-        streams.uniform_into(state.fire_rngs, layout.episode_c_start, draws)
-        resting = _move_through_pymunk(layout, arrays, state.bodies, positions, targets, heading, velocities,
-                                       arrived, resting)
-        np.logical_and(heading, arrived, out=working)
-        _burn(arrays, layout.world_of, layout.episode_c_start, layout.episode_b_start, episodes, state.fuel,
-              state.intensity, draws, targets, working, config.fire.suppression,
-              layout.fire_constants, fuel, intensity, health, burning)
-        counts = streams.poisson_counts(state.aftershock_rngs, rate)
-    struck = [none] * layout.n_episodes
-    for e in np.flatnonzero(counts):
-        struck[e] = _aftershocks(layout, e, int(counts[e]), state.aftershock_rngs[e], fuel, intensity, burning)
-    struck = tuple(struck)
-    return state.evolved(tick=state.tick + 1, fuel=fuel, intensity=intensity, health=health, burning=burning,
-                   positions=positions, targets=targets, working=working, resting=resting,
-                   previous_burning=state.burning, previous_health=state.health, previous_targets=state.targets,
-                   struck=struck)
+    resting = _move_through_pymunk(layout, arrays, state.bodies, positions, targets, heading, velocities, arrived,
+                                   state.resting.copy())
+    outputs = TickOutputs(np.empty(n_cells), np.empty(n_cells), np.empty(n_buildings),
+                          np.empty(n_buildings, dtype=np.bool_), positions, heading & arrived, resting,
+                          np.zeros(layout.n_episodes, dtype=np.int64))
+    _burn(arrays, layout.world_of, layout.episode_c_start, layout.episode_b_start, layout.episodes, state.fuel,
+          state.intensity, draws, targets, outputs.working, config.fire.suppression, layout.fire_constants,
+          outputs.fuel, outputs.intensity, outputs.health, outputs.burning)
+    outputs.counts[:] = streams.poisson_counts(state.aftershock_rngs, config.fire.aftershock_rate * config.dt)
+    return next_state(layout, state, targets, outputs)
 
 
 def _move_through_pymunk(layout: Layout, arrays: Arrays, bodies: tuple[ResponderPhysics, ...], positions: np.ndarray,

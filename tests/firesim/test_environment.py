@@ -64,6 +64,64 @@ def test_every_episode_of_a_mixed_batch_is_the_episode_run_alone(learned):
     assert values == [environment.value_remaining(layout, batched[-1], e) for e in range(5)]
 
 
+STATE_ARRAYS = ("fuel", "intensity", "health", "burning", "positions", "targets", "working", "resting", "asked",
+                "previous_burning", "previous_health", "previous_targets")
+
+
+@pytest.mark.parametrize("policy", ["default", "iterated"])
+def test_the_market_decided_inside_the_tick_is_decide_then_step(policy):
+    """`decide_and_step` (one compiled call per part of the batch) against `decide` then
+    `environment.step`, every array of the state, tick for tick, on a batch of 40 episodes
+    (two parts, on two threads when the machine has them), aftershocks and waiting apart included."""
+    from firesim.control.names import resolve_policy
+
+    config = replace(SimConfig(), fire=replace(SimConfig().fire, aftershock_rate=0.02))
+    models = [WorldModel(generate_world(18, EpisodeSeeds.from_seed(s).world), config) for s in range(20)]
+    world_of = np.arange(40) % 20
+    runs = []
+    for fused in (True, False):
+        controller = MarketController(resolve_policy(policy))
+        layout = Layout(models, world_of)
+        state = environment.reset(layout, list(range(40)))
+        states = []
+        for _ in range(150):
+            stepped = controller.decide_and_step(layout, state) if fused else None
+            if fused:
+                assert stepped is not None
+            state = stepped if fused else environment.step(layout, state, controller.decide(layout, state,
+                                                                                           layout.episodes))
+            states.append(state)
+        runs.append(states)
+    assert any(s.size for state in runs[0] for s in state.struck), "no aftershock struck: the test lost its case"
+    for a, b in zip(*runs, strict=True):
+        for name in STATE_ARRAYS:
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+        assert a.tick == b.tick
+        assert all(np.array_equal(x, y) for x, y in zip(a.struck, b.struck, strict=True))
+
+
+def test_the_market_decides_apart_from_the_tick_where_it_cannot_inside(monkeypatch):
+    """A policy asked for its bias in Python, a lazily priced world, spaces stepped through
+    pymunk: `decide_and_step` says None, and `Simulation.step` decides and steps apart."""
+    from firesim.core import physics
+    from learner.boosting import BoostedPolicy
+
+    model = WorldModel(generate_world(18, EpisodeSeeds.from_seed(4).world), CONFIG)
+    layout = Layout([model])
+    state = environment.reset(layout, [4])
+    assert MarketController().decide_and_step(layout, state) is not None
+    trees = BoostedPolicy("firesim", ("fire",), [], weights=np.zeros(1))
+    assert MarketController(trees).decide_and_step(layout, state) is None
+    monkeypatch.setattr(physics.Handles, "__init__", _through_pymunk)
+    physics.handles.clear()
+    assert MarketController().decide_and_step(layout, environment.reset(layout, [4])) is None
+    physics.handles.clear()
+    monkeypatch.undo()
+    monkeypatch.setattr(navigation, "EAGER_LIMIT", 4)
+    lazy = Layout([WorldModel(model.world, CONFIG)])
+    assert MarketController().decide_and_step(lazy, environment.reset(lazy, [4])) is None
+
+
 def test_step_leaves_the_old_state_as_it_was_and_a_copy_branches():
     layout = Layout([WorldModel(generate_world(18, EpisodeSeeds.from_seed(5).world), CONFIG)])
     state = environment.reset(layout, [5])
