@@ -109,7 +109,7 @@ class MarketController:
         give, without the Python between them. None where that cannot be: a policy asked for its
         bias per decision, a large world's fields computed as asked, spaces stepped through pymunk."""
         terms = self.terms
-        if not terms.compiled or not layout.all_eager or not environment.compiled_tick(state):
+        if not terms.compiled or not layout.all_eager or layout.tick_statics(state) is None:
             return None
         buffers = self._buffers_for(layout)
         targets = np.empty(state.targets.shape, dtype=np.int64)

@@ -26,7 +26,7 @@ from firesim.core import chipmunk, streams, threads
 from firesim.core import fire as firemodel
 from firesim.core.features import WorldGeometry, world_geometry
 from firesim.core.navigation import NavigationFields, next_waypoint
-from firesim.core.physics import Handles, ResponderPhysics, handles, static_pieces
+from firesim.core.physics import ResponderPhysics, handles, static_pieces
 from firesim.world.grid import DEFAULT_CELL, Grid, cell_of, rasterise
 from firesim.world.town import World, WorldError
 from market import UNASSIGNED
@@ -213,10 +213,32 @@ class Layout:
         # Episodes ticked on each core (`threads`): a thread's start costs more than a small batch's tick.
         self.episode_parts = np.array_split(self.episodes, max(1, min(threads.THREADS, self.n_episodes // 16)))
         self.fire_constants = firemodel.update_constants(self.config.fire, self.config.dt)  # as the kernels take them
+        self.aftershock_lambda = self.config.fire.aftershock_rate * self.config.dt  # strikes per episode-tick
+        self.poisson_compiled = streams.compiled_poisson(self.aftershock_lambda)  # counted inside the tick
+        self._statics_key: tuple | None = None
+        self._statics: tuple | None = None
 
     @property
     def n_episodes(self) -> int:
         return len(self.world_of)
+
+    def tick_statics(self, state: BatchState) -> tuple | None:
+        """What `_tick_job` reads that stays the same from tick to tick: the batch's starts, the
+        settings, the addresses of the state's pymunk spaces and random generators (which move on
+        with it, the same objects every tick). Made again for another state's streams; None if
+        its spaces cannot be stepped from compiled code (`chipmunk`)."""
+        key = self._statics_key
+        if key is None or key[0] is not state.bodies or key[1] is not state.fire_rngs \
+                or key[2] is not state.aftershock_rngs:
+            config, where = self.config, handles(state.bodies)
+            fire, after = streams.streams(state.fire_rngs), streams.streams(state.aftershock_rngs)
+            self._statics = None if where.spaces is None else (
+                self.world_of, self.episode_c_start, self.episode_b_start, config.agent_speed, config.substeps,
+                config.dt / config.substeps, where.spaces, where.bodies, *chipmunk.LAYOUT, config.fire.suppression,
+                self.fire_constants, fire.next_double, fire.states, after.next_double, after.states,
+                self.poisson_compiled, math.exp(-self.aftershock_lambda))
+            self._statics_key = (state.bodies, state.fire_rngs, state.aftershock_rngs)  # held: ids never reused
+        return self._statics
 
     @property
     def packed_arrays(self) -> tuple:
@@ -411,14 +433,9 @@ def step(layout: Layout, state: BatchState, targets: np.ndarray) -> BatchState:
         for e in np.flatnonzero(~arrays.eager[layout.world_of]):
             heading[e] &= state.burning[layout.buildings(e)][np.maximum(targets[e], 0)]
             layout.ask(state, e, targets[e][heading[e]])
-    if not compiled_tick(state):
+    if layout.tick_statics(state) is None:
         return _step_through_pymunk(layout, state, targets, heading)
     return step_compiled(layout, state, _tick_job, (), targets, heading)
-
-
-def compiled_tick(state: BatchState) -> bool:
-    """Whether the state's pymunk spaces can be stepped from compiled code (`chipmunk`)."""
-    return handles(state.bodies).spaces is not None
 
 
 def step_compiled(layout: Layout, state: BatchState, kernel, leading: tuple, targets: np.ndarray,
@@ -426,11 +443,10 @@ def step_compiled(layout: Layout, state: BatchState, kernel, leading: tuple, tar
     """The tick compiled: kernel(*leading, *job) for each part of the episodes, on the cores
     (`threads`), where a job is `_tick_job`'s arguments (`tick_jobs`). The kernel is `_tick_job`
     or a compiled caller of it that fills `targets` and `heading` first (the market's decision)."""
-    jobs, outputs = tick_jobs(layout, state, targets, heading, handles(state.bodies))
+    jobs, outputs = tick_jobs(layout, state, targets, heading)
     threads.run_all(kernel, [(*leading, *job) for job in jobs])
-    rate = layout.config.fire.aftershock_rate * layout.config.dt
-    if not streams.compiled_poisson(rate):
-        outputs.counts[:] = streams.poisson_counts(state.aftershock_rngs, rate)
+    if not layout.poisson_compiled:
+        outputs.counts[:] = streams.poisson_counts(state.aftershock_rngs, layout.aftershock_lambda)
     return next_state(layout, state, targets, outputs)
 
 
@@ -447,8 +463,8 @@ class TickOutputs(NamedTuple):
     counts: np.ndarray
 
 
-def tick_jobs(layout: Layout, state: BatchState, targets: np.ndarray, heading: np.ndarray,
-              where: Handles) -> tuple[list[tuple], TickOutputs]:
+def tick_jobs(layout: Layout, state: BatchState, targets: np.ndarray,
+              heading: np.ndarray) -> tuple[list[tuple], TickOutputs]:
     """The arguments of `_tick_job` for each part of the episodes (`Layout.episode_parts`), and
     the arrays it writes. `targets` and `heading` are read when the tick runs, so a compiled
     caller may fill them first (the market's `_decide_and_tick`).
@@ -456,21 +472,14 @@ def tick_jobs(layout: Layout, state: BatchState, targets: np.ndarray, heading: n
     A job is three plain tuples (the batch's arrays, what stays the same from tick to tick, what
     the tick reads and writes): a compiled call types a tuple's items in a third of the time it
     takes for as many arguments, and the tick is called every tick."""
-    config = layout.config
     n_cells, n_buildings = state.fuel.size, state.health.size
     positions, resting = state.positions.copy(), state.resting.copy()
     outputs = TickOutputs(np.empty(n_cells), np.empty(n_cells), np.empty(n_buildings),
                           np.empty(n_buildings, dtype=np.bool_), positions, np.empty(targets.shape, dtype=np.bool_),
                           resting, np.zeros(layout.n_episodes, dtype=np.int64))
-    rate = config.fire.aftershock_rate * config.dt
-    fire, after = streams.streams(state.fire_rngs), streams.streams(state.aftershock_rngs)
-    statics = (layout.world_of, layout.episode_c_start, layout.episode_b_start, config.agent_speed, config.substeps,
-               config.dt / config.substeps, where.spaces, where.bodies, *chipmunk.LAYOUT, config.fire.suppression,
-               layout.fire_constants, fire.next_double, fire.states, after.next_double, after.states,
-               streams.compiled_poisson(rate), math.exp(-rate))
     changing = (positions, targets, heading, resting, state.fuel, state.intensity, outputs.working, outputs.fuel,
                 outputs.intensity, outputs.health, outputs.burning, outputs.counts)
-    packed = layout.packed_arrays
+    packed, statics = layout.packed_arrays, layout.tick_statics(state)
     return [(packed, statics, (part, *changing)) for part in layout.episode_parts], outputs
 
 
