@@ -109,7 +109,7 @@ class MarketController:
         give, without the Python between them. None where that cannot be: a policy asked for its
         bias per decision, a large world's fields computed as asked, spaces stepped through pymunk."""
         terms = self.terms
-        if not terms.compiled or not layout.all_eager or layout.tick_statics(state) is None:
+        if not terms.compiled or not layout.all_eager or layout.tick_context(state) is None:
             return None
         buffers = self._buffers_for(layout)
         targets = np.empty(state.targets.shape, dtype=np.int64)
@@ -294,14 +294,14 @@ def _space_idle(arrays: Arrays, world_of, episode_b_start, episodes, n_tasks, ta
 
 
 @njit(cache=True, nogil=True)
-def _decide_and_tick(market, packed, statics, changing):  # pragma: no cover - compiled
+def _decide_and_tick(market, context, changing):  # pragma: no cover - compiled
     """`MarketController.decide` of a job's episodes (a linear policy's market: `_price`,
     `_allocate`, `_space_idle`) into its targets and heading, then their tick
     (`environment._tick_job`). The positions are the state's until the tick moves them."""
     health, burning, asked, static, cached_count, tasks, n_tasks, travel, features, weights, bias, fire_reward, \
         spacing = market
     arrays, world_of, episode_b_start, episodes, positions, speed, targets, heading = \
-        environment.decision_inputs(packed, statics, changing)
+        environment.decision_inputs(context, changing)
     decided = np.empty((episodes.size, targets.shape[1]), dtype=np.int64)
     _price(arrays, world_of, episode_b_start, episodes, health, burning, asked, positions, speed, static,
            cached_count, tasks, n_tasks, travel, features)
@@ -314,4 +314,4 @@ def _decide_and_tick(market, packed, statics, changing):  # pragma: no cover - c
         for a in range(decided.shape[1]):
             targets[episodes[i], a] = decided[i, a]
             heading[episodes[i], a] = decided[i, a] != UNASSIGNED
-    environment._tick_job(packed, statics, changing)
+    environment._tick_job(context, changing)

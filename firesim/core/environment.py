@@ -27,6 +27,7 @@ from firesim.core import fire as firemodel
 from firesim.core.features import WorldGeometry, world_geometry
 from firesim.core.navigation import NavigationFields, next_waypoint
 from firesim.core.physics import ResponderPhysics, handles, static_pieces
+from firesim.core.tick_context import TickContext, make_tick_context
 from firesim.world.grid import DEFAULT_CELL, Grid, cell_of, rasterise
 from firesim.world.town import World, WorldError
 from market import UNASSIGNED
@@ -202,7 +203,6 @@ class Layout:
             field_parts = [m.navigation.fields[: m.navigation.known * m.grid.n_cells] for m in self.models]
             arrays = _batch_arrays(self.models, field_parts, self._shares_fields)
         self.arrays = arrays
-        self._packed_of: Arrays | None = None
         self.growth = None  # the buffers `batch.replaced` appends to, when it made this layout
         self._fields_used = self.arrays.fields.size
         # Each episode's rows in the per-building and per-cell state: its world's buildings and cells.
@@ -215,38 +215,31 @@ class Layout:
         self.fire_constants = firemodel.update_constants(self.config.fire, self.config.dt)  # as the kernels take them
         self.aftershock_lambda = self.config.fire.aftershock_rate * self.config.dt  # strikes per episode-tick
         self.poisson_compiled = streams.compiled_poisson(self.aftershock_lambda)  # counted inside the tick
-        self._statics_key: tuple | None = None
-        self._statics: tuple | None = None
+        self._context_key: tuple | None = None
+        self._context: TickContext | None = None
 
     @property
     def n_episodes(self) -> int:
         return len(self.world_of)
 
-    def tick_statics(self, state: BatchState) -> tuple | None:
-        """What `_tick_job` reads that stays the same from tick to tick: the batch's starts, the
-        settings, the addresses of the state's pymunk spaces and random generators (which move on
-        with it, the same objects every tick). Made again for another state's streams; None if
-        its spaces cannot be stepped from compiled code (`chipmunk`)."""
-        key = self._statics_key
-        if key is None or key[0] is not state.bodies or key[1] is not state.fire_rngs \
-                or key[2] is not state.aftershock_rngs:
+    def tick_context(self, state: BatchState) -> TickContext | None:
+        """What `_tick_job` reads that stays the same from tick to tick (`firesim.core.tick_context`):
+        the batch's arrays, its starts, the settings, the addresses of the state's pymunk spaces
+        and random generators (which move on with it, the same objects every tick). Made again
+        when the arrays change or for another state's streams; None if its spaces cannot be
+        stepped from compiled code (`chipmunk`)."""
+        key = self._context_key
+        if key is None or key[0] is not self.arrays or key[1] is not state.bodies or key[2] is not state.fire_rngs \
+                or key[3] is not state.aftershock_rngs:
             config, where = self.config, handles(state.bodies)
             fire, after = streams.streams(state.fire_rngs), streams.streams(state.aftershock_rngs)
-            self._statics = None if where.spaces is None else (
+            self._context = None if where.spaces is None else make_tick_context(self.arrays, (
                 self.world_of, self.episode_c_start, self.episode_b_start, config.agent_speed, config.substeps,
                 config.dt / config.substeps, where.spaces, where.bodies, *chipmunk.LAYOUT, config.fire.suppression,
                 self.fire_constants, fire.next_double, fire.states, after.next_double, after.states,
-                self.poisson_compiled, math.exp(-self.aftershock_lambda))
-            self._statics_key = (state.bodies, state.fire_rngs, state.aftershock_rngs)  # held: ids never reused
-        return self._statics
-
-    @property
-    def packed_arrays(self) -> tuple:
-        """`arrays` as a plain tuple (a compiled call types one in half the time of a NamedTuple;
-        the kernels rebuild it, `Arrays(*packed)`), made again when the arrays change."""
-        if self._packed_of is not self.arrays:
-            self._packed, self._packed_of = tuple(self.arrays), self.arrays
-        return self._packed
+                self.poisson_compiled, math.exp(-self.aftershock_lambda)))
+            self._context_key = (self.arrays, state.bodies, state.fire_rngs, state.aftershock_rngs)  # held: ids kept
+        return self._context
 
     def model(self, episode: int) -> WorldModel:
         return self.models[self.world_of[episode]]
@@ -433,7 +426,7 @@ def step(layout: Layout, state: BatchState, targets: np.ndarray) -> BatchState:
         for e in np.flatnonzero(~arrays.eager[layout.world_of]):
             heading[e] &= state.burning[layout.buildings(e)][np.maximum(targets[e], 0)]
             layout.ask(state, e, targets[e][heading[e]])
-    if layout.tick_statics(state) is None:
+    if layout.tick_context(state) is None:
         return _step_through_pymunk(layout, state, targets, heading)
     return step_compiled(layout, state, _tick_job, (), targets, heading)
 
@@ -469,9 +462,9 @@ def tick_jobs(layout: Layout, state: BatchState, targets: np.ndarray,
     the arrays it writes. `targets` and `heading` are read when the tick runs, so a compiled
     caller may fill them first (the market's `_decide_and_tick`).
 
-    A job is three plain tuples (the batch's arrays, what stays the same from tick to tick, what
-    the tick reads and writes): a compiled call types a tuple's items in a third of the time it
-    takes for as many arguments, and the tick is called every tick."""
+    A job is the layout's `tick_context` (what stays the same from tick to tick, typed by numba
+    as one object) and a plain tuple of what the tick reads and writes (numba types a tuple's
+    items in a third of the time of as many arguments)."""
     n_cells, n_buildings = state.fuel.size, state.health.size
     positions, resting = state.positions.copy(), state.resting.copy()
     outputs = TickOutputs(np.empty(n_cells), np.empty(n_cells), np.empty(n_buildings),
@@ -479,30 +472,30 @@ def tick_jobs(layout: Layout, state: BatchState, targets: np.ndarray,
                           resting, np.zeros(layout.n_episodes, dtype=np.int64))
     changing = (positions, targets, heading, resting, state.fuel, state.intensity, outputs.working, outputs.fuel,
                 outputs.intensity, outputs.health, outputs.burning, outputs.counts)
-    packed, statics = layout.packed_arrays, layout.tick_statics(state)
-    return [(packed, statics, (part, *changing)) for part in layout.episode_parts], outputs
+    context = layout.tick_context(state)
+    return [(context, (part, *changing)) for part in layout.episode_parts], outputs
 
 
 @njit(cache=True, nogil=True)
-def decision_inputs(packed, statics, changing):  # pragma: no cover - compiled
+def decision_inputs(context, changing):  # pragma: no cover - compiled
     """What a compiled decision inside the tick reads from a job (`tick_jobs`): the arrays,
     world_of, episode_b_start, the episodes, the responders' positions (before they move) and
     speed, and the targets and heading it is to write."""
-    return (Arrays(*packed), statics[0], statics[2], changing[0], changing[1], statics[3], changing[2],
-            changing[3])
+    statics = context.statics
+    return (context.arrays, statics[0], statics[2], changing[0], changing[1], statics[3], changing[2], changing[3])
 
 
 @njit(cache=True, nogil=True)
-def _tick_job(packed, statics, changing):  # pragma: no cover - compiled
+def _tick_job(context, changing):  # pragma: no cover - compiled
     """`_tick` on a job of `tick_jobs`."""
     (world_of, episode_c_start, episode_b_start, speed, substeps, sub_dt, spaces, bodies, position_at, velocity_at,
      space_step, suppression, constants, fire_next, fire_states, after_next, after_states, draw_counts,
-     limit) = statics
+     limit) = context.statics
     (episodes, positions, targets, heading, resting, fuel, intensity, working, new_fuel, new_intensity, health, burning,
      counts) = changing
     velocities, arrived = np.empty(positions.shape), np.zeros(targets.shape, dtype=np.bool_)  # work space
     draws = np.empty(fuel.size)  # the episodes' slices are drawn into
-    _tick(Arrays(*packed), world_of, positions, targets, heading, speed, velocities, arrived, resting, substeps,
+    _tick(context.arrays, world_of, positions, targets, heading, speed, velocities, arrived, resting, substeps,
           sub_dt, spaces, bodies, position_at, velocity_at, space_step, episode_c_start, episode_b_start, episodes,
           fuel, intensity, draws, working, suppression, constants, new_fuel, new_intensity, health, burning,
           fire_next, fire_states, after_next, after_states, draw_counts, limit, counts)
