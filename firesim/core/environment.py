@@ -222,6 +222,10 @@ class Layout:
     def n_episodes(self) -> int:
         return len(self.world_of)
 
+    def __getstate__(self) -> dict:
+        """A copied or pickled layout makes its own tick context (compiled objects do not pickle)."""
+        return dict(self.__dict__, _context_key=None, _context=None)
+
     def tick_context(self, state: BatchState) -> TickContext | None:
         """What `_tick_job` reads that stays the same from tick to tick (`firesim.core.tick_context`):
         the batch's arrays, its starts, the settings, the addresses of the state's pymunk spaces

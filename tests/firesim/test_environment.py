@@ -122,6 +122,21 @@ def test_the_market_decides_apart_from_the_tick_where_it_cannot_inside(monkeypat
     assert MarketController().decide_and_step(lazy, environment.reset(lazy, [4])) is None
 
 
+def test_a_layout_pickles_and_its_copy_ticks_as_it_does():
+    """The tick context (a compiled object) is not pickled: a copy of the layout makes its own."""
+    import pickle
+
+    layout = Layout([WorldModel(generate_world(18, EpisodeSeeds.from_seed(6).world), CONFIG)])
+    state = environment.reset(layout, [6])
+    controller = MarketController()
+    stepped = controller.decide_and_step(layout, state.copy())
+    copied = pickle.loads(pickle.dumps(layout))
+    assert copied.tick_context(state) is not layout.tick_context(state)
+    again = MarketController().decide_and_step(copied, state.copy())
+    np.testing.assert_array_equal(stepped.fuel, again.fuel)
+    np.testing.assert_array_equal(stepped.positions, again.positions)
+
+
 def test_step_leaves_the_old_state_as_it_was_and_a_copy_branches():
     layout = Layout([WorldModel(generate_world(18, EpisodeSeeds.from_seed(5).world), CONFIG)])
     state = environment.reset(layout, [5])
