@@ -15,10 +15,10 @@ import numpy as np
 
 from firesim.control.market import MarketController
 from firesim.control.protocols import Controller, Policy
+from firesim.control.tasks import TaskMarket
 from firesim.core import environment
 from firesim.core.environment import EpisodeSeeds, Layout, SimConfig, WorldModel
 from firesim.core.fire import FireState
-from firesim.core.tasks import TaskMarket
 from firesim.world.files import load_world
 from firesim.world.town import World, generate_world
 

@@ -26,10 +26,10 @@ from numba import njit
 from scipy.sparse.csgraph import connected_components
 
 from firesim.control.market import MarketController
+from firesim.control.tasks import TaskMarket
 from firesim.core import fire as firemodel
 from firesim.core import threads
 from firesim.core.environment import BatchState, Layout, WorldModel
-from firesim.core.tasks import TaskMarket
 from market import UNASSIGNED, sequential_auction
 
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from firesim.control.protocols import Controller, Policy, weights_of
-from firesim.core.tasks import TaskMarket
+from firesim.control.tasks import TaskMarket
 from learner.protocol import feature_matrix
 
 

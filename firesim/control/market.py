@@ -16,11 +16,11 @@ from numba import njit
 
 from firesim.control.protocols import DefaultPolicy, PairwisePolicy, Policy
 from firesim.control.spacing import WAITING_APART, space_awards
+from firesim.control.tasks import TaskMarket
 from firesim.core import environment
 from firesim.core.environment import Arrays, BatchState, Layout
 from firesim.core.features import FEATURE_NAMES, TaskFeatures, features_into
 from firesim.core.navigation import travel_row
-from firesim.core.tasks import TaskMarket
 from firesim.world.grid import cell_of
 from learner import LinearPolicy
 from market import UNASSIGNED

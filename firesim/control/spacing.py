@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 from scipy.optimize import linear_sum_assignment
 
-from firesim.core.tasks import TaskMarket
+from firesim.control.tasks import TaskMarket
 from firesim.world.town import World
 
 WAITING_APART = "waiting_apart"

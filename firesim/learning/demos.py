@@ -27,8 +27,8 @@ import numpy as np
 import yaml
 
 from firesim.control.episode import SimConfig, Simulation, WorldModel
+from firesim.control.tasks import TaskMarket, price_tasks
 from firesim.core.features import TaskFeaturizer
-from firesim.core.tasks import TaskMarket, price_tasks
 from firesim.world.files import load_world, world_from_dict, world_to_dict
 from firesim.world.town import World
 from learner.examples import AllocationExample
