@@ -364,16 +364,10 @@ class BatchState:
     aftershock_rngs: tuple[np.random.Generator, ...]
     bodies: tuple[ResponderPhysics, ...]
 
-    def evolved(self, **changes) -> BatchState:
-        """`dataclasses.replace`, without its checks."""
-        state = object.__new__(BatchState)
-        state.__dict__.update(self.__dict__, **changes)
-        return state
-
     def ticked(self, fuel: np.ndarray, intensity: np.ndarray, health: np.ndarray, burning: np.ndarray,
                positions: np.ndarray, targets: np.ndarray, working: np.ndarray, resting: np.ndarray,
                struck: tuple[np.ndarray, ...]) -> BatchState:
-        """The next tick's state from this one (made every tick: without `evolved`'s keywords)."""
+        """The next tick's state from this one, made every tick (without `dataclasses.replace`'s checks)."""
         state = object.__new__(BatchState)
         object.__setattr__(state, "__dict__", {
             "tick": self.tick + 1, "fuel": fuel, "intensity": intensity, "health": health, "burning": burning,
@@ -523,7 +517,8 @@ _NONE = np.empty(0, dtype=np.int64)  # no building struck (never written: every 
 
 
 def _step_through_pymunk(layout: Layout, state: BatchState, targets: np.ndarray, heading: np.ndarray) -> BatchState:
-    """`step` where the spaces cannot be stepped from compiled code: the same tick in parts."""
+    """`step` where the spaces cannot be stepped from compiled code: the same tick, the spaces
+    stepped through pymunk's API between compiled steering and the compiled fire."""
     config, arrays = layout.config, layout.arrays
     n_cells, n_buildings = state.fuel.size, state.health.size
     draws = np.empty(n_cells)
