@@ -533,7 +533,7 @@ def _step_through_pymunk(layout: Layout, state: BatchState, targets: np.ndarray,
     _burn(arrays, layout.world_of, layout.episode_c_start, layout.episode_b_start, layout.episodes, state.fuel,
           state.intensity, draws, targets, outputs.working, config.fire.suppression, layout.fire_constants,
           outputs.fuel, outputs.intensity, outputs.health, outputs.burning)
-    outputs.counts[:] = streams.poisson_counts(state.aftershock_rngs, config.fire.aftershock_rate * config.dt)
+    outputs.counts[:] = streams.poisson_counts(state.aftershock_rngs, layout.aftershock_lambda)
     return next_state(layout, state, targets, outputs)
 
 

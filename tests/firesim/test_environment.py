@@ -85,11 +85,11 @@ def test_the_market_decided_inside_the_tick_is_decide_then_step(policy):
         state = environment.reset(layout, list(range(40)))
         states = []
         for _ in range(150):
-            stepped = controller.decide_and_step(layout, state) if fused else None
             if fused:
-                assert stepped is not None
-            state = stepped if fused else environment.step(layout, state, controller.decide(layout, state,
-                                                                                           layout.episodes))
+                state = controller.decide_and_step(layout, state)
+                assert state is not None
+            else:
+                state = environment.step(layout, state, controller.decide(layout, state, layout.episodes))
             states.append(state)
         runs.append(states)
     assert any(s.size for state in runs[0] for s in state.struck), "no aftershock struck: the test lost its case"
