@@ -113,16 +113,27 @@ class RolloutPlanner:
         deviating = np.tile(np.arange(n_candidates) > 0, samples)  # row 0 of each sample follows the base policy
         everyone = np.arange(futures.size)
         for t in range(settings.horizon):
-            targets = self._controller.decide(futures.layout, branch, everyone)
-            if t < settings.commit:
-                targets[deviating] = held[deviating]
-            branch = environment.step(futures.layout, branch, targets)
+            branch = self._step_futures(futures.layout, branch, everyone, deviating, held if t < settings.commit else None)
             if t >= settings.commit and t % 10 == 0 and not branch.burning.any():
                 break
         health = branch.health.reshape(futures.size, -1)
         still = branch.burning.reshape(futures.size, -1)
         kept = (health * model.sizes * np.where(still, 1.0 - settings.burning_penalty, 1.0)).sum(axis=1)
         return kept.reshape(samples, n_candidates).mean(axis=0)
+
+    def _step_futures(self, layout: Layout, branch: BatchState, everyone: np.ndarray, deviating: np.ndarray,
+                      held: np.ndarray | None) -> BatchState:
+        """One tick of the futures: the base market decides, the deviating futures' candidates
+        held instead while `held` is given; once every future follows the base policy, it
+        decides inside the compiled tick where it can (the same state, on the cores)."""
+        if held is None:
+            stepped = self._controller.decide_and_step(layout, branch)
+            if stepped is not None:
+                return stepped
+        targets = self._controller.decide(layout, branch, everyone)
+        if held is not None:
+            targets[deviating] = held[deviating]
+        return environment.step(layout, branch, targets)
 
 
 class _Futures:

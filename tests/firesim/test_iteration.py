@@ -69,6 +69,34 @@ def test_planning_leaves_the_episode_as_it_was(learned):
     assert sim.value_remaining == twin.value_remaining
 
 
+def test_the_planners_futures_decide_inside_the_tick_as_outside_it(learned, monkeypatch):
+    """Once every future follows the base market, it decides inside the compiled tick: the
+    futures' values are those of deciding, then stepping, to the bit."""
+    from firesim.control.market import MarketController
+
+    policy = load_policy(learned, "firesim")
+    sim = make_simulation(5, SimConfig(), policy=policy)
+    for _ in range(30):
+        sim.step()
+    settings = replace(QUICK, horizon=40, samples=3)
+    fused_calls = []
+    fused_step = MarketController.decide_and_step
+
+    def counted(self, layout, state):
+        fused_calls.append(layout.n_episodes)
+        return fused_step(self, layout, state)
+
+    monkeypatch.setattr(MarketController, "decide_and_step", counted)
+    fused = RolloutPlanner(policy, settings)
+    fused.plan(sim.layout, sim.state, 0)
+    monkeypatch.setattr(MarketController, "decide_and_step", lambda self, layout, state: None)
+    plain = RolloutPlanner(policy, settings)
+    plain.plan(sim.layout, sim.state, 0)
+    assert fused.last_values is not None and len(fused.last_values) > 1
+    assert len(fused_calls) >= settings.horizon - settings.commit - 10  # the futures went through it
+    np.testing.assert_array_equal(fused.last_values, plain.last_values)
+
+
 def test_labels_become_demonstrations_in_their_episodes_worlds(learned):
     spec = LabelSpec(str(learned), QUICK, labels_per_episode=2, label_every=20)
     rows = label_episodes([0, 1], [11, 12], spec)
