@@ -113,7 +113,8 @@ class RolloutPlanner:
         deviating = np.tile(np.arange(n_candidates) > 0, samples)  # row 0 of each sample follows the base policy
         everyone = np.arange(futures.size)
         for t in range(settings.horizon):
-            branch = self._step_futures(futures.layout, branch, everyone, deviating, held if t < settings.commit else None)
+            holding = held if t < settings.commit else None
+            branch = self._step_futures(futures.layout, branch, everyone, deviating, holding)
             if t >= settings.commit and t % 10 == 0 and not branch.burning.any():
                 break
         health = branch.health.reshape(futures.size, -1)
