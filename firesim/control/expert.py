@@ -28,7 +28,7 @@ from scipy.sparse.csgraph import connected_components
 from firesim.control.market import MarketController
 from firesim.control.tasks import TaskMarket
 from firesim.core import fire as firemodel
-from firesim.core import threads
+from firesim.core import streams, threads
 from firesim.core.environment import BatchState, Layout, WorldModel
 from market import UNASSIGNED, sequential_auction
 
@@ -205,7 +205,7 @@ class Expert:
         if self._draw_buffer.size < size:
             self._draw_buffer = np.empty(size)
         draws = self._draw_buffer[:size].reshape(shape)
-        self._rng.random(out=draws)
+        streams.uniform_on_cores(self._rng, draws)
         return draws
 
     def _kernel_among(self, fire_grid, in_play: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -248,11 +248,16 @@ class Expert:
         constants = (config.fire.suppression, firemodel.update_constants(config.fire, config.dt), config.dt,
                      model.sizes, settings.burning_penalty)
         # Futures are independent columns: split them over the cores (the kernel releases the GIL),
-        # each column computed exactly as it would be with all the others.
-        parts = np.array_split(np.arange(n_candidates), min(threads.THREADS, max(1, n_candidates // 6)))
+        # each column computed exactly as it would be with all the others. Dealt out in turn, so
+        # that every core gets futures of every sample (a sample's fire may outlast another's).
+        cores = min(threads.THREADS, max(1, n_candidates // 6))
+        parts = [np.arange(k, n_candidates, cores) for k in range(cores)]
         work = [(*arguments, np.ascontiguousarray(candidates[part], dtype=np.int64), eta[part], between, draws,
                  sample_of[part], *constants) for part in parts]
-        return np.concatenate(threads.run_all(_rollouts, work))
+        values = np.empty(n_candidates)
+        for part, part_values in zip(parts, threads.run_all(_rollouts, work), strict=True):
+            values[part] = part_values
+        return values
 
 
 @njit(cache=True, nogil=True)

@@ -44,6 +44,33 @@ def uniform_into(generators: tuple[np.random.Generator, ...], starts: np.ndarray
     _fill(known.next_double, known.states, starts, out)
 
 
+def uniform_on_cores(generator: np.random.Generator, out: np.ndarray) -> None:
+    """generator.random(out=out), number for number, drawn on the cores: each core fills a
+    stretch of `out` from a PCG64 jumped ahead to it (`advance`: a double takes one step of the
+    stream), and the generator is left where drawing them all would leave it. numpy releases
+    the GIL while it fills an array."""
+    from firesim.core import threads
+
+    flat = out.reshape(-1)
+    bits = generator.bit_generator
+    if not isinstance(bits, np.random.PCG64) or threads.THREADS == 1 or flat.size < 2**16:
+        generator.random(out=flat)
+        return
+    bounds = np.linspace(0, flat.size, threads.THREADS + 1).astype(np.int64)
+    jobs = [(generator, flat[bounds[0]:bounds[1]])]
+    for k in range(1, threads.THREADS):
+        ahead = np.random.PCG64()
+        ahead.state = bits.state
+        ahead.advance(int(bounds[k]))
+        jobs.append((np.random.Generator(ahead), flat[bounds[k]:bounds[k + 1]]))
+    threads.run_all(_fill_from, jobs)
+    bits.advance(int(flat.size - bounds[1]))
+
+
+def _fill_from(generator: np.random.Generator, out: np.ndarray) -> None:
+    generator.random(out=out)
+
+
 def poisson_counts(generators: Sequence[np.random.Generator], lam: float) -> np.ndarray:
     """generators[e].poisson(lam) for every e (numpy's algorithm for lam < 10: multiply
     uniforms until the product falls to exp(-lam); beyond, numpy's own method is called)."""

@@ -362,6 +362,23 @@ def test_compiled_draws_are_the_generators_own(lam):
     assert [g.bit_generator.state for g in ours] == [g.bit_generator.state for g in theirs]
 
 
+@pytest.mark.parametrize("cores", [1, 2, 3, 4])
+def test_uniforms_drawn_on_the_cores_are_the_generators_own(cores, monkeypatch):
+    """`uniform_on_cores` fills stretches from jumped-ahead copies of the stream: the numbers
+    `Generator.random` gives, whatever the sizes and cores, and the stream left where it would be."""
+    from firesim.core import streams, threads
+
+    monkeypatch.setattr(threads, "THREADS", cores)
+    rng = np.random.default_rng(cores)
+    ours, theirs = np.random.default_rng(99), np.random.default_rng(99)
+    for size in [0, 1, 2**16 - 1, 2**16, 2**16 + 1, *rng.integers(2**16, 2**19, size=6)]:
+        out = np.empty((int(size),))
+        streams.uniform_on_cores(ours, out)
+        np.testing.assert_array_equal(out, theirs.random(int(size)))
+        assert ours.random() == theirs.random()  # interleaved with the generator's own draws
+    assert ours.bit_generator.state == theirs.bit_generator.state
+
+
 def test_one_aftershock_strikes_as_the_arrays_draw_it():
     """The one-strike path of `_aftershocks` takes the same draws from the stream as the arrays'
     path (numpy's bounded integers and uniforms, size 1) and leaves the same state."""
