@@ -55,6 +55,14 @@ def trial_simulations(spec: FireTrialSpec, seed: int, also: tuple[str, ...] = ()
 BATCH_TRIALS = 50  # trials stepped in lockstep by one worker (100 episodes)
 
 
+def batch_size(spec: FireTrialSpec) -> int:
+    """Trials a worker steps in lockstep: one at a time where a policy plans each episode on its
+    own (the expert, a planner), which lockstep does not speed up; single trials go to the
+    workers as they free up, so a long one does not hold others back behind it."""
+    planning = [name for name in (spec.policy, spec.baseline) if name == "expert" or name.startswith(PLANNER)]
+    return 1 if planning else BATCH_TRIALS
+
+
 def fire_trials(indices: list[int], seeds: list[int], spec: FireTrialSpec) -> list[dict]:
     """Run these trials in lockstep: each one's value remaining of the policy and of the baseline.
 
@@ -103,7 +111,7 @@ def compare(spec: FireTrialSpec, trials: int, seed: int, out: Path, executor: st
         if on_row is not None and len(log.rows):
             on_row(len(log.rows))
         try:
-            for row in runner.run(fire_trials, spec, seeds, missing, BATCH_TRIALS):
+            for row in runner.run(fire_trials, spec, seeds, missing, batch_size(spec)):
                 if log.add(row) and on_row is not None:
                     on_row(1)
         finally:

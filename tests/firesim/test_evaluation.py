@@ -4,7 +4,7 @@ import os
 import pytest
 
 from firesim.control.episode import SimConfig, make_simulation, run_episode
-from firesim.learning.evaluation import FireTrialSpec, compare, fire_trials, record_trial
+from firesim.learning.evaluation import BATCH_TRIALS, FireTrialSpec, batch_size, compare, fire_trials, record_trial
 from learner.evaluation import read_rows, trial_seeds
 from plumbing.inputs import InputError
 
@@ -183,3 +183,11 @@ def test_a_folder_stores_policy_files_relative_to_itself_and_names_as_they_are(t
     assert portable(str(out / "round_1" / "policy.yaml"), out) == "round_1/policy.yaml"
     for name in ("default", "expert", "iterated", "planner:iterated"):
         assert portable(name, out) == name
+
+
+def test_trials_of_a_planning_policy_go_to_the_workers_one_at_a_time():
+    """Lockstep speeds up markets, not planners: a comparison with the expert or a planner hands
+    out single trials (a long one then holds back no other), any other batches of 50."""
+    assert batch_size(FireTrialSpec("expert", "default")) == 1
+    assert batch_size(FireTrialSpec("default", "planner:learned.yaml")) == 1
+    assert batch_size(FireTrialSpec("learned.yaml", "default")) == BATCH_TRIALS == 50
