@@ -20,6 +20,7 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
+from firesim.core import threads
 from firesim.core.recent import Recent
 
 
@@ -49,8 +50,6 @@ def uniform_on_cores(generator: np.random.Generator, out: np.ndarray) -> None:
     stretch of `out` from a PCG64 jumped ahead to it (`advance`: a double takes one step of the
     stream), and the generator is left where drawing them all would leave it. numpy releases
     the GIL while it fills an array."""
-    from firesim.core import threads
-
     flat = out.reshape(-1)
     bits = generator.bit_generator
     if not isinstance(bits, np.random.PCG64) or threads.THREADS == 1 or flat.size < 2**16:
