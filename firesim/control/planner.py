@@ -138,7 +138,9 @@ class RolloutPlanner:
 
 
 class _Futures:
-    """A batch of futures of one world, reused from decision to decision (their pymunk spaces too)."""
+    """A batch of futures of one world, reused from decision to decision: their pymunk spaces
+    and their random generators too (reseeded for each branch, so the tick's compiled context,
+    which holds the generators' addresses, is made once, not for every decision)."""
 
     def __init__(self, model: WorldModel, size: int) -> None:
         self.model, self.size = model, size
@@ -147,9 +149,21 @@ class _Futures:
         starts = model.starts(config.n_agents)
         self.bodies = tuple(ResponderPhysics(model.world, starts, config.agent_radius, model.pieces)
                             for _ in range(size))
+        self.fire_rngs = tuple(np.random.default_rng(0) for _ in range(size))
+        self.aftershock_rngs = tuple(np.random.default_rng(0) for _ in range(size))
+
+    def _reseed(self, seeds: list) -> None:
+        """Future k's streams as `np.random.default_rng(seeds[k][0])` and `(seeds[k][1])` would
+        begin them, set in place (each distinct seed pair's states made once)."""
+        made: dict[int, tuple[dict, dict]] = {}
+        for fire, after, pair in zip(self.fire_rngs, self.aftershock_rngs, seeds, strict=True):
+            if id(pair) not in made:
+                made[id(pair)] = (np.random.PCG64(pair[0]).state, np.random.PCG64(pair[1]).state)
+            fire.bit_generator.state, after.bit_generator.state = made[id(pair)]
 
     def branch(self, layout: Layout, state: BatchState, episode: int, seeds: list) -> BatchState:
         """Every future starts from the episode's state, with the given streams' seeds."""
+        self._reseed(seeds)
         cells, buildings = layout.cells(episode), layout.buildings(episode)
         positions = np.repeat(state.positions[episode][None], self.size, axis=0)
         for body, where in zip(self.bodies, positions, strict=True):
@@ -168,5 +182,5 @@ class _Futures:
             targets=rows(state.targets), working=rows(state.working), resting=np.zeros(self.size, dtype=bool),
             asked=tile(state.asked[buildings]), previous_burning=tile(state.previous_burning[buildings]),
             previous_health=tile(state.previous_health[buildings]), previous_targets=rows(state.previous_targets),
-            struck=(none,) * self.size, fire_rngs=tuple(np.random.default_rng(s[0]) for s in seeds),
-            aftershock_rngs=tuple(np.random.default_rng(s[1]) for s in seeds), bodies=self.bodies)
+            struck=(none,) * self.size, fire_rngs=self.fire_rngs, aftershock_rngs=self.aftershock_rngs,
+            bodies=self.bodies)

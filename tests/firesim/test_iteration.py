@@ -97,6 +97,29 @@ def test_the_planners_futures_decide_inside_the_tick_as_outside_it(learned, monk
     np.testing.assert_array_equal(fused.last_values, plain.last_values)
 
 
+def test_the_futures_streams_are_reseeded_in_place(learned):
+    """Each branch's futures begin the streams fresh generators of their seeds would, on the
+    same generator objects from decision to decision (so the compiled tick's context is kept)."""
+    from firesim.control.planner import _Futures
+
+    sim = make_simulation(5, SimConfig(), policy=load_policy(learned, "firesim"))
+    for _ in range(20):
+        sim.step()
+    futures = _Futures(sim.layout.model(0), 6)
+    contexts = []
+    for first in (3, 11):
+        pairs = [np.array([first + k // 2, 100 + k // 2], dtype=np.uint32) for k in range(0, 6, 2)]
+        seeds = [pairs[k // 2] for k in range(6)]
+        branch = futures.branch(sim.layout, sim.state, 0, seeds)
+        for k, (fire, after) in enumerate(zip(branch.fire_rngs, branch.aftershock_rngs, strict=True)):
+            assert fire.bit_generator.state == np.random.default_rng(seeds[k][0]).bit_generator.state
+            assert after.bit_generator.state == np.random.default_rng(seeds[k][1]).bit_generator.state
+        assert branch.fire_rngs is futures.fire_rngs
+        contexts.append(futures.layout.tick_context(branch))
+        branch.fire_rngs[0].random(5)  # a future's stream moves on; the next branch begins it afresh
+    assert contexts[0] is contexts[1]
+
+
 def test_labels_become_demonstrations_in_their_episodes_worlds(learned):
     spec = LabelSpec(str(learned), QUICK, labels_per_episode=2, label_every=20)
     rows = label_episodes([0, 1], [11, 12], spec)
