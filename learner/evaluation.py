@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from plumbing.heap import heap_kept
 from plumbing.inputs import InputError, atomic_write_text, short_repr, short_text, strict_json
 
 # Runs a batch of trials: (trial indices, their seeds, spec) -> one row per trial.
@@ -226,7 +227,7 @@ class TrialRunner:
 
         with ProcessPoolExecutor(max_workers=min(self.workers, len(batches)), initializer=_die_with_parent,
                                  initargs=(os.getpid(),)) as pool:
-            futures = [pool.submit(trials, batch, [seeds[i] for i in batch], spec) for batch in batches]
+            futures = [pool.submit(run_trials, trials, batch, [seeds[i] for i in batch], spec) for batch in batches]
             try:
                 for future in as_completed(futures):
                     yield from future.result()
@@ -241,6 +242,13 @@ class TrialRunner:
         if self._cluster is not None:
             with contextlib.suppress(Exception):
                 self._cluster.close(timeout=10)
+
+
+def run_trials(trials: TrialFunction, batch: list[int], seeds: list[int], spec: Any) -> list[dict]:
+    """A worker's task: trials(batch, seeds, spec) with freed memory kept in the process
+    (`plumbing.heap`: a Dask worker is started asking glibc to hand it back at once)."""
+    with heap_kept():
+        return trials(batch, seeds, spec)
 
 
 def _die_with_parent(parent: int) -> None:
@@ -292,7 +300,8 @@ def _run_dask(client, scheduler: str | None, trials: TrialFunction, spec: Any, s
     again elsewhere) and yield rows as they finish; a lost scheduler is a SchedulerError."""
     from dask.distributed import wait
 
-    pending = {client.submit(trials, batch, [seeds[i] for i in batch], spec, pure=False) for batch in batches}
+    pending = {client.submit(run_trials, trials, batch, [seeds[i] for i in batch], spec, pure=False)
+               for batch in batches}
     lost_since = None
     try:
         while pending:
