@@ -191,12 +191,29 @@ def run_command(prog: str, build_parser: Callable[[], argparse.ArgumentParser], 
         hint = (interrupted_hints or {}).get(command.split(" ")[1] if " " in command else "", "")
         print(f"\n{command}: interrupted{hint}", file=sys.stderr)
         return 130
+    except ImportError as exc:
+        if not interrupted_import(exc):
+            raise
+        print(f"\n{command}: interrupted", file=sys.stderr)
+        return 130
     except BrokenPipeError:  # `firesim ... | head`: the reader left; not an error of ours
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except OSError as exc:  # what the system refused (a full disk, a read-only folder, a loop, a long name)
         print(f"{command}: error: {one_line(os_error_text(exc))}", file=sys.stderr)
         return 2
+
+
+def interrupted_import(exc: ImportError) -> bool:
+    """Whether a Ctrl-C caused this ImportError: one landing while a C extension initialises its
+    module (scipy's, pybind11's) is turned into "ImportError: initialization failed", the
+    KeyboardInterrupt kept in its context."""
+    seen = exc.__cause__ or exc.__context__
+    while seen is not None:
+        if isinstance(seen, KeyboardInterrupt):
+            return True
+        seen = seen.__cause__ or seen.__context__
+    return False
 
 
 def os_error_text(exc: OSError) -> str:

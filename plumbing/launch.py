@@ -28,4 +28,11 @@ def launch(prog: str, cli_module: str) -> int:
     except KeyboardInterrupt:
         print(f"\n{prog}: interrupted", file=sys.stderr)
         return 130
+    except ImportError as exc:  # a Ctrl-C while a C extension initialised (`commands.interrupted_import`)
+        from plumbing.commands import interrupted_import
+
+        if not interrupted_import(exc):
+            raise
+        print(f"\n{prog}: interrupted", file=sys.stderr)
+        return 130
     return cli.main()
