@@ -45,6 +45,9 @@ def uniform_into(generators: tuple[np.random.Generator, ...], starts: np.ndarray
     _fill(known.next_double, known.states, starts, out)
 
 
+_SPLIT_FROM = 2**16  # numbers from which drawing them on the cores pays for the threads
+
+
 def uniform_on_cores(generator: np.random.Generator, out: np.ndarray) -> None:
     """generator.random(out=out), number for number, drawn on the cores: each core fills a
     stretch of `out` from a PCG64 jumped ahead to it (`advance`: a double takes one step of the
@@ -52,7 +55,7 @@ def uniform_on_cores(generator: np.random.Generator, out: np.ndarray) -> None:
     the GIL while it fills an array."""
     flat = out.reshape(-1)
     bits = generator.bit_generator
-    if not isinstance(bits, np.random.PCG64) or threads.THREADS == 1 or flat.size < 2**16:
+    if not isinstance(bits, np.random.PCG64) or threads.THREADS == 1 or flat.size < _SPLIT_FROM:
         generator.random(out=flat)
         return
     bounds = np.linspace(0, flat.size, threads.THREADS + 1).astype(np.int64)

@@ -55,12 +55,16 @@ def trial_simulations(spec: FireTrialSpec, seed: int, also: tuple[str, ...] = ()
 BATCH_TRIALS = 50  # trials stepped in lockstep by one worker (100 episodes)
 
 
+def plans_alone(name: str) -> bool:
+    """Whether the policy of this name plans each episode on its own (the expert, a planner)."""
+    return name == "expert" or name.startswith(PLANNER)
+
+
 def batch_size(spec: FireTrialSpec) -> int:
     """Trials a worker steps in lockstep: one at a time where a policy plans each episode on its
-    own (the expert, a planner), which lockstep does not speed up; single trials go to the
-    workers as they free up, so a long one does not hold others back behind it."""
-    planning = [name for name in (spec.policy, spec.baseline) if name == "expert" or name.startswith(PLANNER)]
-    return 1 if planning else BATCH_TRIALS
+    own, which lockstep does not speed up; single trials go to the workers as they free up, so
+    a long one does not hold others back behind it."""
+    return 1 if plans_alone(spec.policy) or plans_alone(spec.baseline) else BATCH_TRIALS
 
 
 def fire_trials(indices: list[int], seeds: list[int], spec: FireTrialSpec) -> list[dict]:
@@ -87,7 +91,7 @@ def _controllers(name: str, count: int, planner: PlannerSettings | None = None) 
     if name.startswith(PLANNER) and planner is not None:
         base = resolve_policy(name.removeprefix(PLANNER))
         return [RolloutPlanner(base, planner, name=name) for _ in range(count)]
-    if name == "expert" or name.startswith(PLANNER):  # a planner keeps its episode's plan
+    if plans_alone(name):  # a planner keeps its episode's plan
         return [controller_for(resolve_policy(name)) for _ in range(count)]
     return [controller_for(resolve_policy(name))] * count
 

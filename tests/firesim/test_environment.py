@@ -371,7 +371,8 @@ def test_uniforms_drawn_on_the_cores_are_the_generators_own(cores, monkeypatch):
     monkeypatch.setattr(threads, "THREADS", cores)
     rng = np.random.default_rng(cores)
     ours, theirs = np.random.default_rng(99), np.random.default_rng(99)
-    for size in [0, 1, 2**16 - 1, 2**16, 2**16 + 1, *rng.integers(2**16, 2**19, size=6)]:
+    split = streams._SPLIT_FROM
+    for size in [0, 1, split - 1, split, split + 1, *rng.integers(split, 8 * split, size=6)]:
         out = np.empty((int(size),))
         streams.uniform_on_cores(ours, out)
         np.testing.assert_array_equal(out, theirs.random(int(size)))
