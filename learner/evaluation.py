@@ -21,6 +21,7 @@ import signal
 import threading
 import time
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -193,6 +194,23 @@ def file_digest(path: str | Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
+@dataclass(frozen=True)
+class TrialJob:
+    """Trials of one kind for a runner: `trials(batch, seeds, spec)` over the `missing` indices
+    of `seeds`, in batches of at most `batch_size` (a batch steps its episodes in lockstep)."""
+
+    trials: TrialFunction
+    spec: Any
+    seeds: list[int]
+    missing: list[int]
+    batch_size: int = 1
+
+    def batches(self, workers: int) -> list[list[int]]:
+        """Never fewer batches than workers while there are trials for them."""
+        size = max(1, min(self.batch_size, -(-len(self.missing) // workers)))
+        return [self.missing[i:i + size] for i in range(0, len(self.missing), size)]
+
+
 class TrialRunner:
     """Where the trials run: a local process pool or a Dask cluster, connected before any file is
     written (an unreachable scheduler leaves nothing behind)."""
@@ -207,30 +225,35 @@ class TrialRunner:
 
     def run(self, trials: TrialFunction, spec: Any, seeds: list[int], missing: list[int],
             batch_size: int = 1) -> Iterator[dict]:
-        """Yield the rows of the `missing` trials as their batches finish.
+        """Yield the rows of the `missing` trials as their batches finish (`TrialJob`)."""
+        for _, row in self.run_jobs([TrialJob(trials, spec, seeds, missing, batch_size)]):
+            yield row
 
-        Trials go to the workers in batches of at most `batch_size` (a batch steps its episodes
-        in lockstep), never fewer batches than workers while there are trials for them.
-        """
-        if not missing:
+    def run_jobs(self, jobs: list[TrialJob]) -> Iterator[tuple[int, dict]]:
+        """Yield (the job's index, a row) as the batches of all the jobs finish. The jobs share
+        the workers, their batches handed out in the order given: put the longest kind first,
+        and the short ones fill the workers that free up while the last long batch runs."""
+        tasks = [(j, batch) for j, job in enumerate(jobs) for batch in job.batches(self.workers)]
+        if not tasks:
             return
-        size = max(1, min(batch_size, -(-len(missing) // self.workers)))
-        batches = [missing[i:i + size] for i in range(0, len(missing), size)]
         if self._client is not None:
-            yield from _run_dask(self._client, self.scheduler, trials, spec, seeds, batches)
+            yield from _run_dask(self._client, self.scheduler, jobs, tasks)
             return
-        if self.workers == 1 or len(batches) == 1:
-            for batch in batches:
-                yield from trials(batch, [seeds[i] for i in batch], spec)
+        if self.workers == 1 or len(tasks) == 1:
+            for j, batch in tasks:
+                job = jobs[j]
+                for row in job.trials(batch, [job.seeds[i] for i in batch], job.spec):
+                    yield j, row
             return
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
-        with ProcessPoolExecutor(max_workers=min(self.workers, len(batches)), initializer=_die_with_parent,
+        with ProcessPoolExecutor(max_workers=min(self.workers, len(tasks)), initializer=_die_with_parent,
                                  initargs=(os.getpid(),)) as pool:
-            futures = [pool.submit(run_trials, trials, batch, [seeds[i] for i in batch], spec) for batch in batches]
+            futures = {pool.submit(run_trials, *_task_arguments(jobs[j], batch)): j for j, batch in tasks}
             try:
                 for future in as_completed(futures):
-                    yield from future.result()
+                    for row in future.result():
+                        yield futures[future], row
             finally:
                 for future in futures:
                     future.cancel()
@@ -242,6 +265,11 @@ class TrialRunner:
         if self._cluster is not None:
             with contextlib.suppress(Exception):
                 self._cluster.close(timeout=10)
+
+
+def _task_arguments(job: TrialJob, batch: list[int]) -> tuple:
+    """`run_trials`'s arguments for one batch of a job."""
+    return job.trials, batch, [job.seeds[i] for i in batch], job.spec
 
 
 def run_trials(trials: TrialFunction, batch: list[int], seeds: list[int], spec: Any) -> list[dict]:
@@ -294,14 +322,14 @@ def _dask_client(scheduler: str | None, workers: int):
 _LOST_AFTER = 60.0  # seconds without a scheduler before the batch gives up
 
 
-def _run_dask(client, scheduler: str | None, trials: TrialFunction, spec: Any, seeds: list[int],
-              batches: list[list[int]]) -> Iterator[dict]:
+def _run_dask(client, scheduler: str | None, jobs: list[TrialJob], tasks: list[tuple[int, list[int]]]
+              ) -> Iterator[tuple[int, dict]]:
     """Submit one task per batch of trials (a lost worker costs one batch's work: Dask runs it
-    again elsewhere) and yield rows as they finish; a lost scheduler is a SchedulerError."""
+    again elsewhere) and yield (job, row) as they finish; a lost scheduler is a SchedulerError."""
     from dask.distributed import wait
 
-    pending = {client.submit(run_trials, trials, batch, [seeds[i] for i in batch], spec, pure=False)
-               for batch in batches}
+    job_of = {client.submit(run_trials, *_task_arguments(jobs[j], batch), pure=False): j for j, batch in tasks}
+    pending = set(job_of)
     lost_since = None
     try:
         while pending:
@@ -311,7 +339,8 @@ def _run_dask(client, scheduler: str | None, trials: TrialFunction, spec: Any, s
                 done = set()
             finished = [f for f in done if f.status == "finished"]
             for future in finished:
-                yield from future.result()
+                for row in future.result():
+                    yield job_of[future], row
             failed = [f for f in done if f.status == "error"]
             if failed:
                 failed[0].result()  # the trial's own exception: a bug, not a fault of the cluster

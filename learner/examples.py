@@ -8,6 +8,7 @@ expert's allocation. It implements the learner <-> domain interface of DESIGN §
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -39,7 +40,18 @@ class AllocationExample:
         return float(self.base[agents, allocation[agents]].sum())
 
     def demonstrated_features(self) -> np.ndarray:
-        return self._features_of(self.demonstrated)
+        """Fμ_i, read-only (made once: a fit asks for it at every iteration)."""
+        return self._demonstrated_features
+
+    @cached_property
+    def _demonstrated_features(self) -> np.ndarray:
+        features = self._features_of(self.demonstrated)
+        features.setflags(write=False)
+        return features
+
+    @cached_property
+    def _demonstrated_base(self) -> float:
+        return self._base_of(self.demonstrated)
 
     def hamming(self, allocation: np.ndarray) -> float:
         """Demonstrated decisions that `allocation` gets wrong."""
@@ -56,7 +68,7 @@ class AllocationExample:
         """
         allocation = self.allocate_with_bias(self.features @ w, loss_scale)
         return (self._features_of(allocation), loss_scale * self.hamming(allocation),
-                self._base_of(allocation) - self._base_of(self.demonstrated))
+                self._base_of(allocation) - self._demonstrated_base)
 
     def allocate_with_bias(self, bias: np.ndarray, loss_scale: float = 0.0) -> np.ndarray:
         """The market's allocation on reward - cost + bias (per task) + loss_scale x loss: what a
@@ -67,13 +79,19 @@ class AllocationExample:
         """profits + loss_scale on every (agent, task) pair that gets a demonstrated decision wrong."""
         if not loss_scale:
             return profits
-        wrong = np.ones_like(profits)
+        return profits + loss_scale * self._wrong
+
+    @cached_property
+    def _wrong(self) -> np.ndarray:
+        """1 on every (agent, task) pair that gets a demonstrated decision wrong, else 0 (read-only)."""
+        wrong = np.ones(self.base.shape)
         demo_agents = np.flatnonzero(self.demonstrated != UNASSIGNED)
         if self.decision == "task":
             wrong[:, self.demonstrated[demo_agents]] = 0.0  # any agent on a demonstrated task is right
         else:
             wrong[demo_agents, self.demonstrated[demo_agents]] = 0.0
-        return profits + loss_scale * wrong
+        wrong.setflags(write=False)
+        return wrong
 
     def predict(self, w: np.ndarray) -> np.ndarray:
         return self._solve(self.base + (self.features @ w)[None, :])
@@ -98,13 +116,13 @@ class InteractingExample(AllocationExample):
 
     def _features_of(self, allocation: np.ndarray) -> np.ndarray:
         chosen = allocation[allocation != UNASSIGNED]
-        pairs = 0.5 * float(self.interaction[np.ix_(chosen, chosen)].sum())
+        pairs = 0.5 * float(self.interaction[chosen][:, chosen].sum())  # the block np.ix_ gives, made faster
         return np.concatenate([self.features[chosen].sum(axis=0), [pairs]])
 
     def loss_augmented(self, w: np.ndarray, loss_scale: float = 1.0) -> tuple[np.ndarray, float, float]:
         allocation = self._allocate(w, loss_scale)
         return (self._features_of(allocation), loss_scale * self.hamming(allocation),
-                self._base_of(allocation) - self._base_of(self.demonstrated))
+                self._base_of(allocation) - self._demonstrated_base)
 
     def predict(self, w: np.ndarray) -> np.ndarray:
         return self._allocate(w, 0.0)
@@ -151,13 +169,24 @@ class CandidateExample:
         return np.array([self._base_of(c) + self._features_of(c) @ w for c in self.candidates])
 
     def demonstrated_features(self) -> np.ndarray:
-        return self._features_of(self.demonstrated)
+        """Fμ_i, read-only (made once: a fit asks for it at every iteration)."""
+        return self._demonstrated_features
+
+    @cached_property
+    def _demonstrated_features(self) -> np.ndarray:
+        features = self._features_of(self.demonstrated)
+        features.setflags(write=False)
+        return features
+
+    @cached_property
+    def _demonstrated_base(self) -> float:
+        return self._base_of(self.demonstrated)
 
     def loss_augmented(self, w: np.ndarray, loss_scale: float = 1.0) -> tuple[np.ndarray, float, float]:
         k = int(np.argmax(self._scores(w) + loss_scale * self.regret))
         chosen = self.candidates[k]
         return (self._features_of(chosen), loss_scale * float(self.regret[k]),
-                self._base_of(chosen) - self._base_of(self.demonstrated))
+                self._base_of(chosen) - self._demonstrated_base)
 
     def predict(self, w: np.ndarray) -> np.ndarray:
         return self.candidates[int(np.argmax(self._scores(w)))]

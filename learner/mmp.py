@@ -39,11 +39,13 @@ class MaxMarginPlanner:
     step_size is in units of the profits per unit of feature: the weights start at zero and must
     climb to the scale of the costs, so a constant step that is a fair fraction of that scale
     learns fastest; `averaging` then returns the mean of the second half's iterates.
+    `track_agreement=False` leaves `agreement_curve_` empty: measuring the agreement at every
+    iteration predicts every example once more, a quarter of a fit's time.
     """
 
     def __init__(self, iterations: int = 500, regularization: float = 0.01, step_size: float = 1.0,
                  schedule: str = "sqrt", averaging: bool = True, loss_scale: float = 1.0,
-                 initial_weights: np.ndarray | None = None) -> None:
+                 initial_weights: np.ndarray | None = None, track_agreement: bool = True) -> None:
         if schedule not in SCHEDULES:
             raise ValueError(f"schedule must be one of {SCHEDULES}, got {schedule!r}")
         for name, value in (("iterations", iterations), ("regularization", regularization),
@@ -51,7 +53,7 @@ class MaxMarginPlanner:
             TRAINING_LIMITS[name].check(name, value)
         self.iterations, self.regularization, self.step_size = iterations, regularization, step_size
         self.schedule, self.averaging, self.loss_scale = schedule, averaging, loss_scale
-        self.initial_weights = initial_weights
+        self.initial_weights, self.track_agreement = initial_weights, track_agreement
 
     def _rate(self, t: int) -> float:
         if self.schedule == "constant":
@@ -83,8 +85,8 @@ class MaxMarginPlanner:
             if t > self.iterations // 2:  # tail averaging: the second half's iterates, past the climb
                 averaged += 1
                 average += (w - average) / averaged
-            current = average if self.averaging and averaged else w
-            agreement.append(self.agreement(examples, current))
+            if self.track_agreement:
+                agreement.append(self.agreement(examples, average if self.averaging and averaged else w))
             if on_iteration is not None:
                 on_iteration(t)
         self.weights_ = average if self.averaging else w

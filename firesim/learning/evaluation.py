@@ -15,7 +15,7 @@ from firesim.core.batch import run_batch
 from firesim.core.environment import EpisodeSeeds, Layout, SimConfig, WorldModel
 from firesim.world.files import load_world
 from firesim.world.town import World, generate_world
-from learner.evaluation import TrialLog, TrialRunner, file_digest, read_rows, trial_seeds
+from learner.evaluation import TrialJob, TrialLog, TrialRunner, file_digest, read_rows, trial_seeds
 from learner.statistics import paired_summary
 from plumbing.inputs import atomic_write_text, strict_json
 from plumbing.plots import write_histogram
@@ -103,26 +103,53 @@ def compare(spec: FireTrialSpec, trials: int, seed: int, out: Path, executor: st
 
     Everything is checked (settings, the folder, the scheduler) before anything is written.
     """
-    # settings left at None are not written, so folders of older versions still resume
-    settings = dict({k: v for k, v in asdict(spec).items() if v is not None}, trials=trials, seed=seed,
-                    digests=policy_digests(spec))
-    settings.update({role: portable(settings[role], out) for role in ("policy", "baseline")})
-    seeds = trial_seeds(seed, trials)
     runner = TrialRunner(executor, workers, scheduler, trials)
     try:
-        log = TrialLog(out, settings, resume, seeds, ranges=ROW_RANGES)
-        missing = [i for i in range(trials) if i not in log.rows]
-        if on_row is not None and len(log.rows):
-            on_row(len(log.rows))
-        try:
-            for row in runner.run(fire_trials, spec, seeds, missing, batch_size(spec)):
-                if log.add(row) and on_row is not None:
+        with Comparison(spec, trials, seed, out, resume) as comparison:
+            if on_row is not None and comparison.done:
+                on_row(comparison.done)
+            for _, row in runner.run_jobs([comparison.job()]):
+                if comparison.add(row) and on_row is not None:
                     on_row(1)
-        finally:
-            log.close()
     finally:
         runner.close()
     return summarise(spec, out, seed)
+
+
+class Comparison:
+    """A comparison's folder, open for its trials: the job of the missing ones (for a
+    `TrialRunner`, alone or beside other jobs), the rows as they come, then the summary."""
+
+    def __init__(self, spec: FireTrialSpec, trials: int, seed: int, out: Path, resume: bool = False) -> None:
+        # settings left at None are not written, so folders of older versions still resume
+        settings = dict({k: v for k, v in asdict(spec).items() if v is not None}, trials=trials, seed=seed,
+                        digests=policy_digests(spec))
+        settings.update({role: portable(settings[role], out) for role in ("policy", "baseline")})
+        self.spec, self.trials, self.seed, self.out = spec, trials, seed, out
+        self.seeds = trial_seeds(seed, trials)
+        self._log = TrialLog(out, settings, resume, self.seeds, ranges=ROW_RANGES)
+
+    @property
+    def done(self) -> int:
+        return len(self._log.rows)
+
+    def job(self) -> TrialJob:
+        missing = [i for i in range(self.trials) if i not in self._log.rows]
+        return TrialJob(fire_trials, self.spec, self.seeds, missing, batch_size(self.spec))
+
+    def add(self, row: dict) -> bool:
+        """Log a finished trial's row; False if it was in already (a retried task)."""
+        return self._log.add(row)
+
+    def summary(self) -> dict:
+        """The comparison's summary (summary.json and histogram.png written), once its trials are in."""
+        return summarise(self.spec, self.out, self.seed)
+
+    def __enter__(self) -> Comparison:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._log.close()
 
 
 def portable(name: str, out: Path) -> str:

@@ -36,12 +36,12 @@ from firesim.control.spacing import INTERACTIONS, WAITING_APART, coverage_alloca
 from firesim.core.environment import EpisodeSeeds, SimConfig
 from firesim.core.features import FEATURE_NAMES
 from firesim.learning.demos import Demonstration, Scene, ScenePricer, bundled_path, load_demos, save_demos
-from firesim.learning.evaluation import FireTrialSpec, compare
+from firesim.learning.evaluation import Comparison, FireTrialSpec, compare
 from firesim.learning.training import TRAINING, demonstration_examples, train_policy
 from firesim.viz.rounds_picture import draw_rounds, gain_over_first
 from firesim.world.town import generate_world
 from learner import LinearPolicy
-from learner.evaluation import TrialLog, TrialRunner, file_digest, read_rows, read_settings, trial_seeds
+from learner.evaluation import TrialJob, TrialLog, TrialRunner, file_digest, read_rows, read_settings, trial_seeds
 from learner.examples import CandidateExample, InteractingExample
 from learner.mmp import MaxMarginPlanner
 from learner.policy_file import load_policy
@@ -226,11 +226,11 @@ class Iteration:
         start = time.perf_counter()
         folder = self.out / f"round_{k}"
         folder.mkdir(exist_ok=True)
-        demos_so_far = self._demonstrations(k, folder)
+        demos_so_far, planned = self._demonstrations(k, folder)
         policy = folder / "policy.yaml"
         if not policy.exists():
             self._train(k, folder, policy)
-        row = self._measure(k, folder, policy, demos_so_far)
+        row = self._measure(k, folder, policy, demos_so_far, planned)
         row["seconds"] = round(time.perf_counter() - start, 1)
         self.rows.append(row)
         with open(self.rounds_path, "a", encoding="utf-8") as handle:
@@ -271,36 +271,48 @@ class Iteration:
             examples += candidate_examples(rows, pricer, settings.regret_unit)
         refine_policy(previous, examples, settings, k).save(policy)
 
-    def _demonstrations(self, k: int, folder: Path) -> int:
+    def _demonstrations(self, k: int, folder: Path) -> tuple[int, dict | None]:
         """Label round k's states (k >= 1) and write every round's labels so far; the count
-        of demonstrations round k trains on."""
+        of demonstrations round k trains on, and the summary of round k's planner trials. These
+        (on round k-1's policy, as the labels are) run beside the labelling, longest first, so
+        that the labels fill the workers the last planned episode leaves idle."""
         scenes = len(load_demos(bundled_path()).demonstrations)
         if k == 0:
-            return scenes
+            return scenes, None
         previous = self.out / f"round_{k - 1}" / "policy.yaml"
         spec = LabelSpec(str(previous.resolve()), self.settings.planner, self.settings.labels_per_episode,
                          self.settings.label_every, idle_labels_per_episode=self.settings.idle_labels_per_episode)
         seeds = trial_seeds(self.label_seed + k, self.settings.label_episodes)
         log_settings = {"round": k, "policy": file_digest(previous), "spec": asdict(spec) | {"policy": "previous"}}
-        runner = TrialRunner(self.executor, self.workers, self.scheduler, len(seeds))
+        runner = TrialRunner(self.executor, self.workers, self.scheduler, len(seeds) + self.settings.planner_trials)
         try:
-            log = TrialLog(folder / "labels", log_settings, True, seeds)
-            try:
-                missing = [i for i in range(len(seeds)) if i not in log.rows]
-                self.say(f"round {k}: labelling {len(missing)} episodes of round {k - 1}'s policy with its planner")
-                for row in runner.run(label_episodes, spec, seeds, missing, 1):
-                    log.add(row)
-            finally:
-                log.close()
+            with self._planner_trials(k, folder) as planner:
+                log = TrialLog(folder / "labels", log_settings, True, seeds)
+                try:
+                    labels = TrialJob(label_episodes, spec, seeds, [i for i in range(len(seeds)) if i not in log.rows])
+                    self.say(f"round {k}: labelling {len(labels.missing)} episodes of round {k - 1}'s policy with its "
+                             f"planner, and the planner on the first {self.settings.planner_trials} paired trials")
+                    for job, row in runner.run_jobs([planner.job(), labels]):
+                        (planner.add if job == 0 else log.add)(row)
+                finally:
+                    log.close()
+                planned = planner.summary()
         finally:
             runner.close()
         demos = []
         for j in range(1, k + 1):
             demos += demonstrations_of(read_rows(self.out / f"round_{j}" / "labels" / "trials.jsonl"), j)
         save_demos(demos, folder / "demos.yaml")
-        return scenes + len(demos)
+        return scenes + len(demos), planned
 
-    def _measure(self, k: int, folder: Path, policy: Path, demonstrations: int) -> dict:
+    def _planner_trials(self, k: int, folder: Path) -> Comparison:
+        """Round k's planner (on round k-1's market) against the default, on the first
+        `planner_trials` of the paired trials: what the labels' teacher itself achieves."""
+        base = (self.out / f"round_{k - 1}" / "policy.yaml").resolve()
+        return Comparison(FireTrialSpec(PLANNER + str(base), "default", planner=self.settings.planner),
+                          self.settings.planner_trials, self.evaluation_seed, folder / "planner", resume=True)
+
+    def _measure(self, k: int, folder: Path, policy: Path, demonstrations: int, planned: dict | None) -> dict:
         settings = self.settings
         self.say(f"round {k}: {settings.evaluation_trials} paired trials against the default")
         learned = compare(FireTrialSpec(str(policy.resolve()), "default"), settings.evaluation_trials,
@@ -309,14 +321,8 @@ class Iteration:
         row = {"round": k, "demonstrations": demonstrations, "mean_policy": learned["mean_policy"],
                "mean_default": learned["mean_baseline"], "wins_vs_default": learned["wins"],
                "p_vs_default": learned["p_value"], "mean_expert": None, "planner_trials": 0}
-        if k >= 1:
+        if planned is not None:
             row["vs_round_0"] = gain_over_first(self._learned_values(0), self._learned_values(k), self.evaluation_seed)
-            base = (self.out / f"round_{k - 1}" / "policy.yaml").resolve()
-            self.say(f"round {k}: its planner on the first {settings.planner_trials} of those trials")
-            planned = compare(FireTrialSpec(PLANNER + str(base), "default", planner=settings.planner),
-                              settings.planner_trials,
-                              self.evaluation_seed, folder / "planner", self.executor, self.workers, self.scheduler,
-                              resume=True)
             same = [r["policy"] for r in read_rows(folder / "evaluation" / "trials.jsonl")
                     if r["trial"] < settings.planner_trials]
             row.update(mean_expert=planned["mean_policy"], planner_trials=settings.planner_trials,
@@ -330,7 +336,7 @@ def refine_policy(previous: LinearPolicy, examples: list, settings: IterationSet
     own step, budget and (no) regularisation (`IterationSettings`)."""
     mmp = dict(TRAINING, regularization=settings.refine_regularization, iterations=settings.refine_iterations,
                step_size=settings.refine_step)
-    planner = MaxMarginPlanner(**mmp, initial_weights=previous.weights).fit(examples)
+    planner = MaxMarginPlanner(**mmp, initial_weights=previous.weights, track_agreement=False).fit(examples)
     training = dict(mmp, examples=len(examples), teach=settings.teach, round=round_index,
                     train_agreement=round(planner.train_agreement_, 4))
     return LinearPolicy("firesim", FEATURE_NAMES, planner.weights_, training)
@@ -358,7 +364,7 @@ def refine_free_weights(previous: LinearPolicy, demos: list[Demonstration], sett
     start = np.append(weights[free], previous.interactions.get(WAITING_APART, 0.0))
     mmp = dict(TRAINING, regularization=settings.refine_regularization, iterations=settings.refine_iterations,
                step_size=settings.refine_step)
-    planner = MaxMarginPlanner(**mmp, initial_weights=start).fit(examples)
+    planner = MaxMarginPlanner(**mmp, initial_weights=start, track_agreement=False).fit(examples)
     weights[free] = planner.weights_[:-1]
     training = dict(mmp, examples=len(examples), teach=settings.teach, round=round_index,
                     refined=list(settings.refine_features) + [WAITING_APART],
