@@ -15,25 +15,10 @@ import numpy as np
 from market import UNASSIGNED, interacting_auction, optimal_assignment, sequential_auction
 
 
-@dataclass(frozen=True)
-class AllocationExample:
-    base: np.ndarray  # (n_agents, n_tasks) reward - cost; -inf where an agent cannot take a task
-    features: np.ndarray  # (n_tasks, d)
-    demonstrated: np.ndarray  # (n_agents,) task index per agent
-    inference: str = "auction"  # or "optimal": which market solves the loss-augmented problem
-    name: str = ""
-    # What a decision is: "agent" (each agent's task must match) or "task" (which tasks are served,
-    # whoever serves them; the natural unit when features, and so the bias, are per task).
-    decision: str = "agent"
-
-    def _solve(self, profits: np.ndarray) -> np.ndarray:
-        if self.inference == "optimal":
-            return optimal_assignment(profits, fill=True).task_of_agent
-        return sequential_auction(profits).task_of_agent
-
-    def _features_of(self, allocation: np.ndarray) -> np.ndarray:
-        chosen = allocation[allocation != UNASSIGNED]
-        return self.features[chosen].sum(axis=0)
+class _Demonstrated:
+    """What an example's demonstrated allocation scores, made once (a fit asks at every
+    iteration): its features Fμ_i (read-only) and its fixed profits. The example supplies
+    `base`, `demonstrated` and `_features_of`."""
 
     def _base_of(self, allocation: np.ndarray) -> float:
         agents = np.flatnonzero(allocation != UNASSIGNED)
@@ -52,6 +37,27 @@ class AllocationExample:
     @cached_property
     def _demonstrated_base(self) -> float:
         return self._base_of(self.demonstrated)
+
+
+@dataclass(frozen=True)
+class AllocationExample(_Demonstrated):
+    base: np.ndarray  # (n_agents, n_tasks) reward - cost; -inf where an agent cannot take a task
+    features: np.ndarray  # (n_tasks, d)
+    demonstrated: np.ndarray  # (n_agents,) task index per agent
+    inference: str = "auction"  # or "optimal": which market solves the loss-augmented problem
+    name: str = ""
+    # What a decision is: "agent" (each agent's task must match) or "task" (which tasks are served,
+    # whoever serves them; the natural unit when features, and so the bias, are per task).
+    decision: str = "agent"
+
+    def _solve(self, profits: np.ndarray) -> np.ndarray:
+        if self.inference == "optimal":
+            return optimal_assignment(profits, fill=True).task_of_agent
+        return sequential_auction(profits).task_of_agent
+
+    def _features_of(self, allocation: np.ndarray) -> np.ndarray:
+        chosen = allocation[allocation != UNASSIGNED]
+        return self.features[chosen].sum(axis=0)
 
     def hamming(self, allocation: np.ndarray) -> float:
         """Demonstrated decisions that `allocation` gets wrong."""
@@ -134,7 +140,7 @@ class InteractingExample(AllocationExample):
 
 
 @dataclass(frozen=True)
-class CandidateExample:
+class CandidateExample(_Demonstrated):
     """A decision taught by a planner's estimates, not only its choice (cost-sensitive, as in
     AggreVaTe): a few candidate allocations of one market snapshot, each with its estimated
     regret (how much worse than the best candidate, >= 0, in the learner's loss units).
@@ -161,26 +167,8 @@ class CandidateExample:
     def _features_of(self, allocation: np.ndarray) -> np.ndarray:
         return self.features[allocation[allocation != UNASSIGNED]].sum(axis=0)
 
-    def _base_of(self, allocation: np.ndarray) -> float:
-        agents = np.flatnonzero(allocation != UNASSIGNED)
-        return float(self.base[agents, allocation[agents]].sum())
-
     def _scores(self, w: np.ndarray) -> np.ndarray:
         return np.array([self._base_of(c) + self._features_of(c) @ w for c in self.candidates])
-
-    def demonstrated_features(self) -> np.ndarray:
-        """Fμ_i, read-only (made once: a fit asks for it at every iteration)."""
-        return self._demonstrated_features
-
-    @cached_property
-    def _demonstrated_features(self) -> np.ndarray:
-        features = self._features_of(self.demonstrated)
-        features.setflags(write=False)
-        return features
-
-    @cached_property
-    def _demonstrated_base(self) -> float:
-        return self._base_of(self.demonstrated)
 
     def loss_augmented(self, w: np.ndarray, loss_scale: float = 1.0) -> tuple[np.ndarray, float, float]:
         k = int(np.argmax(self._scores(w) + loss_scale * self.regret))
