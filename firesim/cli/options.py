@@ -132,7 +132,7 @@ def check_spawn(args: argparse.Namespace) -> None:
 
 
 # Kernels every episode runs, whose compiled code numba caches: a cold cache compiles them on the first.
-_KERNELS = (("firesim.core.environment", "_burn"), ("firesim.control.market", "_price"))
+_KERNELS = (("firesim.core.environment", "_burn"), ("firesim.control.market", "price_batch"))
 
 
 def say_if_compiling() -> None:

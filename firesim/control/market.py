@@ -111,7 +111,7 @@ class MarketController:
         terms = self.terms
         if not terms.compiled or not layout.all_eager or layout.tick_context(state) is None:
             return None
-        buffers = self._buffers_for(layout)
+        buffers = self.pricing_for(layout)
         targets = np.empty(state.targets.shape, dtype=np.int64)
         heading = np.empty(state.targets.shape, dtype=np.bool_)
         market = (state.health, state.burning, state.asked, buffers.static, buffers.cached_count, buffers.tasks,
@@ -127,12 +127,12 @@ class MarketController:
 
     def price(self, layout: Layout, state: BatchState, episodes: np.ndarray) -> Pricing:
         """Each episode's tasks, travel times and features, as the market sees them (no bias yet)."""
-        buffers = self._buffers_for(layout)
+        buffers = self.pricing_for(layout)
         if not layout.all_eager:  # a large world prices its burning buildings by their exact fields
             for e in episodes:
                 if not layout.arrays.eager[layout.world_of[e]]:
                     layout.ask(state, int(e), np.flatnonzero(state.burning[layout.buildings(int(e))]))
-        _price(layout.arrays, layout.world_of, layout.episode_b_start, episodes, state.health, state.burning,
+        price_batch(layout.arrays, layout.world_of, layout.episode_b_start, episodes, state.health, state.burning,
                state.asked, state.positions, layout.config.agent_speed, buffers.static, buffers.cached_count,
                buffers.tasks, buffers.n_tasks, buffers.travel, buffers.features)
         return buffers
@@ -156,7 +156,8 @@ class MarketController:
     def bias_of(self, layout: Layout, episode: int) -> np.ndarray:
         return self._buffers.bias[self._buffers.task_slice(layout, episode)].copy()
 
-    def _buffers_for(self, layout: Layout) -> Pricing:
+    def pricing_for(self, layout: Layout) -> Pricing:
+        """The buffers the market prices this layout's episodes into (kept while the layout is)."""
         if self._buffers is None or self._buffers.layout is not layout:
             self._buffers = Pricing(layout)
         return self._buffers
@@ -184,7 +185,7 @@ class Pricing:
 
 
 @njit(cache=True, nogil=True)
-def _price(arrays: Arrays, world_of, episode_b_start, episodes, health, burning, asked, positions, speed, static,
+def price_batch(arrays: Arrays, world_of, episode_b_start, episodes, health, burning, asked, positions, speed, static,
            cached_count, tasks, n_tasks, travel, features):  # pragma: no cover - compiled
     """Each episode's tasks (buildings with health left), travel times (agents x tasks) and features."""
     n_agents = positions.shape[1]
@@ -295,7 +296,7 @@ def _space_idle(arrays: Arrays, world_of, episode_b_start, episodes, n_tasks, ta
 
 @njit(cache=True, nogil=True)
 def _decide_and_tick(market, context, changing):  # pragma: no cover - compiled
-    """`MarketController.decide` of a job's episodes (a linear policy's market: `_price`,
+    """`MarketController.decide` of a job's episodes (a linear policy's market: `price_batch`,
     `_allocate`, `_space_idle`) into its targets and heading, then their tick
     (`environment._tick_job`). The positions are the state's until the tick moves them."""
     health, burning, asked, static, cached_count, tasks, n_tasks, travel, features, weights, bias, fire_reward, \
@@ -303,7 +304,7 @@ def _decide_and_tick(market, context, changing):  # pragma: no cover - compiled
     arrays, world_of, episode_b_start, episodes, positions, speed, targets, heading = \
         environment.decision_inputs(context, changing)
     decided = np.empty((episodes.size, targets.shape[1]), dtype=np.int64)
-    _price(arrays, world_of, episode_b_start, episodes, health, burning, asked, positions, speed, static,
+    price_batch(arrays, world_of, episode_b_start, episodes, health, burning, asked, positions, speed, static,
            cached_count, tasks, n_tasks, travel, features)
     _allocate(episode_b_start, episodes, n_tasks, tasks, burning, travel, features, weights, True, bias, fire_reward,
               decided)

@@ -26,11 +26,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from firesim.control.market import MarketController
+from firesim.control.market import MarketController, price_batch
+from firesim.core import environment
 from firesim.core.environment import Arrays, BatchState, Layout
 from firesim.core.features import FEATURE_NAMES
 from firesim.core.navigation import travel_row
 from firesim.world.grid import cell_of
+from market import UNASSIGNED
 
 OBSERVATION_COLUMNS = (*FEATURE_NAMES, "health", "burning", "travel")
 HEALTH, BURNING, TRAVEL = (len(FEATURE_NAMES) + k for k in range(3))  # by position: a feature is named health too
@@ -95,55 +97,104 @@ class Observer:
         self._pricer = MarketController()
 
     def observe(self, layout: Layout, state: BatchState, episodes: np.ndarray, out: np.ndarray,
-                masks: np.ndarray) -> np.ndarray:
+                masks: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """Write (len(episodes), agents, observation_size(slots)) observations into `out` and
-        (len(episodes), agents, slots + 1) action masks into `masks`; return `out`."""
+        (len(episodes), agents, slots + 1) action masks into `masks` (episode episodes[i] into
+        row i, or into row rows[i]); return `out`."""
         episodes = np.asarray(episodes, dtype=np.int64)
+        rows = np.arange(episodes.size) if rows is None else np.asarray(rows, dtype=np.int64)
         pricing = self._pricer.price(layout, state, episodes)
-        _observe(layout.arrays, layout.world_of, layout.episode_b_start, episodes, state.health, state.burning,
+        _observe(layout.arrays, layout.world_of, layout.episode_b_start, episodes, rows, state.health, state.burning,
                  state.asked, state.positions, layout.config.agent_speed, pricing.tasks, pricing.n_tasks,
-                 pricing.features, _COLUMN_HIGH, out, masks)
+                 pricing.features, pricing.travel, _COLUMN_HIGH, out, masks)
         return out
+
+    def step_and_observe(self, layout: Layout, state: BatchState, targets: np.ndarray, out: np.ndarray,
+                         masks: np.ndarray) -> BatchState | None:
+        """`environment.step`, then `observe` of every episode (episode e into row e), the
+        observations made inside the compiled tick, each part of the episodes on its own core;
+        None (nothing stepped) where that cannot be: a large world's fields computed as asked,
+        spaces stepped through pymunk."""
+        if not layout.all_eager or layout.tick_context(state) is None:
+            return None
+        targets = np.asarray(targets, dtype=np.int64).reshape(state.targets.shape)
+        pricing = self._pricer.pricing_for(layout)
+        observing = (state.asked, pricing.static, pricing.cached_count, pricing.tasks, pricing.n_tasks,
+                     pricing.travel, pricing.features, _COLUMN_HIGH, out, masks)
+        after = environment.step_compiled(layout, state, _tick_and_observe, (observing,), targets,
+                                          targets != UNASSIGNED)
+        struck = [e for e in range(layout.n_episodes) if after.struck[e].size]  # aftershocks come after the tick
+        if struck:
+            self.observe(layout, after, struck, out, masks, rows=struck)
+        return after
 
 
 @njit(cache=True, nogil=True)
-def _observe(arrays: Arrays, world_of, episode_b_start, episodes, health, burning, asked, positions, speed, tasks,
-             n_tasks, features, column_high, out, masks):  # pragma: no cover - compiled
+def _tick_and_observe(observing, context, changing):  # pragma: no cover - compiled
+    """The tick of a job's episodes (`environment._tick_job`), then their pricing by the default
+    market and their observations (`_observe`, episode e into row e) of the state it made."""
+    asked, static, cached_count, tasks, n_tasks, travel, features, column_high, out, masks = observing
+    environment._tick_job(context, changing)
+    arrays, world_of, episode_b_start, episodes, positions, speed, _, _ = environment.decision_inputs(context, changing)
+    health, burning = changing[10], changing[11]  # the tick's outputs (`environment.tick_jobs`)
+    price_batch(arrays, world_of, episode_b_start, episodes, health, burning, asked, positions, speed, static,
+                cached_count, tasks, n_tasks, travel, features)
+    _observe(arrays, world_of, episode_b_start, episodes, episodes, health, burning, asked, positions, speed, tasks,
+             n_tasks, features, travel, column_high, out, masks)
+
+
+@njit(cache=True, nogil=True)
+def _observe(arrays: Arrays, world_of, episode_b_start, episodes, rows, health, burning, asked, positions, speed,
+             tasks, n_tasks, features, travel_seconds, column_high, out, masks):  # pragma: no cover - compiled
+    """Episode episodes[i]'s observations and masks into row rows[i], from the market's pricing
+    of it (`price_batch`: its tasks, their features and travel seconds); the travel of a
+    building with no value left, which is no task, is found here."""
     n_agents, n_features = positions.shape[1], features.shape[1]
     width = column_high.size
     inverse_speed = 1.0 / speed  # as the market prices: seconds = metres * (1 / speed)
     unit = 1.0 / TRAVEL_UNIT  # a power of two: units * TRAVEL_UNIT gives the seconds back exactly
     for i in range(episodes.size):
-        e = episodes[i]
+        e, row = episodes[i], rows[i]
         w = world_of[e]
         b0, b1 = episode_b_start[e], episode_b_start[e + 1]
         wb0, wb1 = arrays.b_start[w], arrays.b_start[w + 1]
-        g0, n = arrays.g_start[w], b1 - b0
-        out[i] = 0.0
-        masks[i] = 0
-        every = np.arange(n)
-        travel = np.empty(n)
+        g0, n, count = arrays.g_start[w], b1 - b0, n_tasks[e]
+        out[row] = 0.0
+        masks[row] = 0
+        spent = np.empty(n - count, dtype=np.int64)  # the buildings that are no task, in order
+        first = 0
+        for t in range(count):
+            for b in range(first, tasks[b0 + t]):
+                spent[b - t] = b
+            first = tasks[b0 + t] + 1
+        for b in range(first, n):
+            spent[b - count] = b
+        units, metres = np.empty(n), np.empty(n - count)
         cols = arrays.cols[w]
-        rows = (arrays.g_start[w + 1] - g0) // cols
+        n_rows = (arrays.g_start[w + 1] - g0) // cols
         inverse_cell = 1.0 / arrays.cell[w]
+        seconds = travel_seconds[n_agents * b0:n_agents * b0 + n_agents * count].reshape((n_agents, count))
         for a in range(n_agents):
-            row_of = out[i, a]
+            row_of = out[row, a]
             x, y = positions[e, a, 0], positions[e, a, 1]
             row_of[0] = min(max(x * inverse_cell / cols, 0.0), 1.0)
-            row_of[1] = min(max(y * inverse_cell / rows, 0.0), 1.0)
-            for t in range(n_tasks[e]):
+            row_of[1] = min(max(y * inverse_cell / n_rows, 0.0), 1.0)
+            for t in range(count):
                 at = 2 + tasks[b0 + t] * width
                 for k in range(n_features):
                     row_of[at + k] = min(features[b0 + t, k], column_high[k])
-            travel_row(arrays.fields, arrays.field_start[wb0:wb1], asked[b0:b1], every,
-                       cell_of(x, y, inverse_cell, cols, rows),
-                       arrays.nearest_passable[g0:], arrays.centres[g0:], arrays.centroid[wb0:wb1],
-                       arrays.radius[wb0:wb1], arrays.cell[w], travel)
+                units[tasks[b0 + t]] = seconds[a, t] * unit
+            if spent.size:
+                travel_row(arrays.fields, arrays.field_start[wb0:wb1], asked[b0:b1], spent,
+                           cell_of(x, y, inverse_cell, cols, n_rows), arrays.nearest_passable[g0:],
+                           arrays.centres[g0:], arrays.centroid[wb0:wb1], arrays.radius[wb0:wb1], arrays.cell[w],
+                           metres)
+                for k in range(spent.size):
+                    units[spent[k]] = metres[k] * inverse_speed * unit  # travel_row gives metres of path
             for b in range(n):
                 at = 2 + b * width + n_features
                 row_of[at] = health[b0 + b]
                 row_of[at + 1] = 1.0 if burning[b0 + b] else 0.0
-                units = travel[b] * inverse_speed * unit  # travel_row gives metres of path
-                row_of[at + 2] = units if units < TRAVEL_CAP else TRAVEL_CAP
-                masks[i, a, b] = 1 if health[b0 + b] > 0.0 and units < np.inf else 0
-            masks[i, a, masks.shape[2] - 1] = 1  # hold
+                row_of[at + 2] = units[b] if units[b] < TRAVEL_CAP else TRAVEL_CAP
+                masks[row, a, b] = 1 if health[b0 + b] > 0.0 and units[b] < np.inf else 0
+            masks[row, a, masks.shape[2] - 1] = 1  # hold

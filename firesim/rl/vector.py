@@ -95,11 +95,14 @@ class FireVectorEnv(VectorEnv):
             raise ValueError(f"actions: expected {expected} whole numbers from 0 to {self.hold} "
                              f"({self.hold}: hold), got shape {actions.shape} of {actions.dtype}")
         targets = np.where(actions >= self.n_buildings, UNASSIGNED, actions).astype(np.int64)  # hold, or padding
-        self.state = environment.step(self.layout, self.state, targets)
+        stale = self._step(targets)
         self._ticks += 1
         restart = np.flatnonzero(self._ended)
         if restart.size:
             self._restart(restart)
+            stale = np.union1d(stale, restart)
+        if stale.size:
+            self._observe_rows(stale)
         values = self._fast_values()
         rewards = values - self._values
         rewards[restart] = 0.0
@@ -110,17 +113,28 @@ class FireVectorEnv(VectorEnv):
         self._ended = terminated | truncated
         if self.same_step and self._ended.any():
             return self._restart_now(rewards, terminated, truncated)
-        return self._observe(), rewards, terminated, truncated, self._infos()
+        return self._observed(), rewards, terminated, truncated, self._infos()
+
+    def _step(self, targets: np.ndarray) -> np.ndarray:
+        """Step every episode; returns the slots whose kept observations are not of the new state
+        (none where they were made inside the compiled tick, `Observer.step_and_observe`)."""
+        stepped = self._observer.step_and_observe(self.layout, self.state, targets, self._observations, self._masks)
+        if stepped is not None:
+            self.state = stepped
+            return np.empty(0, dtype=np.int64)
+        self.state = environment.step(self.layout, self.state, targets)
+        return np.arange(self.num_envs)
 
     def _restart_now(self, rewards, terminated, truncated):
         """Same-step autoreset: the ended episodes' last observations go to infos["final_obs"],
         fresh episodes take their slots, and the observations returned are their first."""
         ended = np.flatnonzero(self._ended)
-        final = self._observe()
+        final = self._observed()  # of the state the step made
         self._restart(ended)
         self._ended[:] = False
         self._values = self._fast_values()
-        observations, infos = self._observe(), self._infos()  # the fresh episodes' masks
+        self._observe_rows(ended)
+        observations, infos = self._observed(), self._infos()  # the fresh episodes' masks
         infos["final_obs"] = np.empty(self.num_envs, dtype=object)
         for i in ended:
             infos["final_obs"][i] = final[i]
@@ -188,6 +202,14 @@ class FireVectorEnv(VectorEnv):
     def _observe(self) -> np.ndarray:
         """The observations of the current state (a fresh array), the masks kept for the infos."""
         self._observer.observe(self.layout, self.state, np.arange(self.num_envs), self._observations, self._masks)
+        return self._observed()
+
+    def _observe_rows(self, slots: np.ndarray) -> None:
+        """The observations and masks of these slots' episodes made again (fresh ones)."""
+        self._observer.observe(self.layout, self.state, slots, self._observations, self._masks, rows=slots)
+
+    def _observed(self) -> np.ndarray:
+        """The kept observations, as returned (a fresh array)."""
         return team_state(self._observations, self.slots) if self.team else self._observations.copy()
 
     def _infos(self) -> dict:

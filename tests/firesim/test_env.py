@@ -15,6 +15,7 @@ from firesim.control.observation import (
     OBSERVATION_COLUMNS,
     TRAVEL,
     TRAVEL_UNIT,
+    Observer,
     building_table,
     observation_size,
 )
@@ -224,6 +225,37 @@ def test_the_vector_env_plays_firesim_runs_episodes_and_autoresets_on_the_next_s
         observations, *_ = venv.step(market(observations))
     for i in range(3):
         assert venv.value_remaining[i] == solo_run(int(seeds[i]), ticks=25)[1]
+
+
+@pytest.mark.parametrize("same_step", [False, True])
+def test_observations_made_inside_the_tick_are_those_of_the_state_it_made(same_step, monkeypatch):
+    """The vector env observes inside the compiled tick (`Observer.step_and_observe`), struck
+    and restarted episodes again after it: every step's observations, masks and rewards equal
+    stepping first and observing after, through aftershocks and restarts."""
+    def play(inside):
+        venv = vector_env(6, ticks=25, same_step=same_step)
+        if not inside:
+            monkeypatch.setattr(venv._observer, "step_and_observe", lambda *_: None)
+        rng = np.random.default_rng(4)
+        frames, struck = [venv.reset(seed=40)], 0
+        for _ in range(80):
+            frames.append(venv.step(rng.integers(0, venv.hold + 1, size=(6, 3))))
+            struck += sum(hit.size > 0 for hit in venv.state.struck)
+            if inside and not same_step:
+                observations, masks = np.zeros_like(frames[-1][0]), np.zeros_like(frames[-1][-1]["action_mask"])
+                Observer().observe(venv.layout, venv.state, np.arange(6), observations, masks)
+                assert np.array_equal(observations, frames[-1][0]) and np.array_equal(masks, venv.action_masks)
+        return frames, struck, venv.episode_ids.sum()
+
+    (inside, struck, begun), (after, _, _) = play(True), play(False)
+    assert struck > 3 and begun >= 6 * 4  # aftershocks struck, and every slot restarted
+    for a, b in zip(inside, after, strict=True):
+        for x, y in zip(a[:-1], b[:-1], strict=True):
+            assert np.array_equal(x, y)
+        assert np.array_equal(a[-1]["action_mask"], b[-1]["action_mask"])
+        if "final_obs" in a[-1]:
+            assert all(np.array_equal(x, y) for x, y in zip(a[-1]["final_obs"], b[-1]["final_obs"], strict=True)
+                       if x is not None)
 
 
 def test_regrouped_episodes_carry_on_exactly():
