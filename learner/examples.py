@@ -11,8 +11,10 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from numba import njit
 
 from market import UNASSIGNED, interacting_auction, optimal_assignment, sequential_auction
+from market.auction import interacting_auction_into
 
 
 class _Demonstrated:
@@ -126,17 +128,129 @@ class InteractingExample(AllocationExample):
         return np.concatenate([self.features[chosen].sum(axis=0), [pairs]])
 
     def loss_augmented(self, w: np.ndarray, loss_scale: float = 1.0) -> tuple[np.ndarray, float, float]:
-        allocation = self._allocate(w, loss_scale)
-        return (self._features_of(allocation), loss_scale * self.hamming(allocation),
-                self._base_of(allocation) - self._demonstrated_base)
+        _, features, wrong, base = self._solved(w, loss_scale)
+        return features, loss_scale * wrong, base - self._demonstrated_base
 
     def predict(self, w: np.ndarray) -> np.ndarray:
-        return self._allocate(w, 0.0)
+        return self._solved(w, 0.0)[0]
 
-    def _allocate(self, w: np.ndarray, loss_scale: float) -> np.ndarray:
+    def _solved(self, w: np.ndarray, loss_scale: float) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """The allocation of reward - cost + w·f + loss_scale x loss under the interaction, its
+        joint features, its loss and its fixed profits, in one compiled call (a fit asks for
+        them at every iteration): the numbers the numpy expressions of `_features_of`,
+        `hamming` and `_base_of` give, to the bit."""
         w = np.asarray(w, dtype=float)
+        if self.base.shape[0] > _COMPILED_AGENTS:
+            return self._solved_by_numpy(w, loss_scale)
+        bias = self.features @ w[:-1]  # numpy's product, as every other example's
+        allocation = np.empty(self.base.shape[0], dtype=np.int64)
+        features = np.empty(self.features.shape[1] + 1)
+        status, wrong, base = _interacting_solve(self.base, bias, self._wrong, float(loss_scale), self.interaction,
+                                                 float(w[-1]), self.features, self.demonstrated,
+                                                 self.decision == "task", allocation, features)
+        if status == _NOT_FINITE_PROFIT:
+            raise ValueError("profits must be finite or -inf (never awarded); found NaN or +inf")
+        if status == _NOT_FINITE_INTERACTION:
+            raise ValueError("interaction must be a finite matrix")
+        return allocation, features, wrong, base
+
+    def _solved_by_numpy(self, w: np.ndarray, loss_scale: float) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """`_solved` in numpy's own expressions (for more agents than the compiled sums follow)."""
         profits = self._with_loss(self.base + (self.features @ w[:-1])[None, :], loss_scale)
-        return interacting_auction(profits, w[-1] * self.interaction).task_of_agent
+        allocation = interacting_auction(profits, w[-1] * self.interaction).task_of_agent
+        return allocation, self._features_of(allocation), self.hamming(allocation), self._base_of(allocation)
+
+
+# Up to seven awarded tasks, numpy sums their features (and fixed profits) one after another
+# from zero, whichever axis it loops over; the pairs (49 entries) in one pairwise block.
+_COMPILED_AGENTS = 7
+_SOLVED, _NOT_FINITE_PROFIT, _NOT_FINITE_INTERACTION = 0, 1, 2
+
+
+@njit(cache=True, nogil=True)
+def _interacting_solve(base, bias, wrong_pairs, loss_scale, interaction, scale, features, demonstrated, by_task,
+                       allocation, joint):  # pragma: no cover - compiled
+    """`InteractingExample._solved`: writes the allocation and its joint features; returns
+    (status, loss, fixed profits)."""
+    n_agents, n_tasks = base.shape
+    profits = np.empty((n_agents, n_tasks))
+    for a in range(n_agents):
+        for t in range(n_tasks):
+            p = base[a, t] + bias[t]
+            if loss_scale != 0.0:
+                p = p + loss_scale * wrong_pairs[a, t]
+            if not p < np.inf:
+                return _NOT_FINITE_PROFIT, 0.0, 0.0
+            profits[a, t] = p
+    scaled = np.empty((n_tasks, n_tasks))
+    for i in range(n_tasks):
+        for j in range(n_tasks):
+            scaled[i, j] = scale * interaction[i, j]
+            if not np.isfinite(scaled[i, j]):
+                return _NOT_FINITE_INTERACTION, 0.0, 0.0
+    interacting_auction_into(profits, scaled, allocation)
+    chosen = allocation[allocation != UNASSIGNED]
+    d = features.shape[1]
+    joint[:] = 0.0  # numpy's sum over axis 0: from zero, row after row
+    for c in chosen:
+        for k in range(d):
+            joint[k] += features[c, k]
+    block = np.empty(chosen.size * chosen.size)
+    for i in range(chosen.size):
+        for j in range(chosen.size):
+            block[i * chosen.size + j] = interaction[chosen[i], chosen[j]]
+    joint[d] = 0.5 * _numpy_sum(block)
+    fixed = np.empty(chosen.size)
+    k = 0
+    for a in range(n_agents):
+        if allocation[a] != UNASSIGNED:
+            fixed[k] = base[a, allocation[a]]
+            k += 1
+    return _SOLVED, _wrong_decisions(allocation, demonstrated, by_task, n_tasks), _numpy_sum(fixed)
+
+
+@njit(cache=True, nogil=True)
+def _wrong_decisions(allocation, demonstrated, by_task, n_tasks):  # pragma: no cover - compiled
+    """`AllocationExample.hamming`: agents whose task differs, or (by task) demonstrated tasks unserved."""
+    if not by_task:
+        return float(np.count_nonzero(allocation != demonstrated))
+    size = max(n_tasks, demonstrated.max() + 1 if demonstrated.size else 0)
+    served, missed = np.zeros(size, dtype=np.bool_), np.zeros(size, dtype=np.bool_)
+    for t in allocation:
+        if t != UNASSIGNED:
+            served[t] = True
+    for t in demonstrated:
+        if t != UNASSIGNED and not served[t]:
+            missed[t] = True
+    return float(np.count_nonzero(missed))
+
+
+@njit(cache=True, nogil=True)
+def _numpy_sum(a):  # pragma: no cover - compiled
+    """float(a.sum()) of a 1-D float64 array of at most 128 entries, as numpy adds: from zero,
+    pairwise in blocks of eight."""
+    return 0.0 + _pairwise(a, 0, a.size)
+
+
+@njit(cache=True, nogil=True)
+def _pairwise(a, start, n):  # pragma: no cover - compiled
+    """numpy's pairwise_sum of a[start:start + n] for n <= 128, one block (its loops/sum.c)."""
+    if n < 8:
+        total = 0.0
+        for i in range(start, start + n):
+            total += a[i]
+        return total
+    r = a[start:start + 8].copy()
+    i = 8
+    while i < n - (n % 8):
+        for j in range(8):
+            r[j] += a[start + i + j]
+        i += 8
+    total = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    while i < n:
+        total += a[start + i]
+        i += 1
+    return total
 
 
 @dataclass(frozen=True)

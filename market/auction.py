@@ -65,19 +65,34 @@ def interacting_auction(profits: np.ndarray, interaction: np.ndarray) -> Assignm
     n_agents, n_tasks = profits.shape
     if interaction.shape != (n_tasks, n_tasks) or not np.isfinite(interaction).all():
         raise ValueError(f"interaction must be a finite ({n_tasks}, {n_tasks}) matrix, got shape {interaction.shape}")
-    task_of_agent = np.full(n_agents, UNASSIGNED, dtype=np.int64)
+    task_of_agent = np.empty(n_agents, dtype=np.int64)
+    total = interacting_auction_into(profits, interaction, task_of_agent)
+    return Assignment(task_of_agent, total)
+
+
+@njit(cache=True, nogil=True)
+def interacting_auction_into(profits, interaction, task_of_agent):  # pragma: no cover - compiled
+    """`interacting_auction` compiled, on a matrix it consumes (a copy of the caller's): writes
+    each agent's task column (or -1) into task_of_agent and returns the total."""
+    n_agents, n_tasks = profits.shape
+    task_of_agent[:] = UNASSIGNED
     total = 0.0
     for _ in range(min(n_agents, n_tasks)):
-        flat = int(np.argmax(profits))  # row-major: ties go to the lowest agent, then the lowest task
-        agent, task = divmod(flat, n_tasks)
-        if profits[agent, task] == -np.inf:
+        agent, task, best = 0, 0, profits[0, 0]  # the first highest, row-major, as np.argmax finds it
+        for a in range(n_agents):
+            for t in range(n_tasks):
+                if profits[a, t] > best:
+                    agent, task, best = a, t, profits[a, t]
+        if best == -np.inf:
             break
         task_of_agent[agent] = task
-        total += float(profits[agent, task])
+        total += best
         profits[agent, :] = -np.inf
         profits[:, task] = -np.inf
-        profits += interaction[task][None, :]  # -inf stays -inf
-    return Assignment(task_of_agent, total)
+        for a in range(n_agents):  # -inf stays -inf
+            for t in range(n_tasks):
+                profits[a, t] += interaction[task, t]
+    return total
 
 
 @njit(cache=True, nogil=True)

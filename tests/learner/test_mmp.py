@@ -127,3 +127,39 @@ def test_mmp_learns_a_planted_spacing():
                                loss_scale=0.3, initial_weights=np.zeros(2)).fit(train)
     assert learner.weights_[-1] < -2.0  # awards spaced apart, as demonstrated
     assert MaxMarginPlanner.agreement(held_out, learner.weights_) >= 0.9
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_compiled_interacting_step_gives_numpys_numbers_to_the_bit(seed):
+    """`InteractingExample`'s compiled loss-augmented step against the numpy expressions it
+    replaces, over examples of every shape it meets: 1-7 agents (more take numpy's way), more or fewer tasks, pairs
+    never awarded (-inf), agent and task decisions, unassigned demonstrations, a zero loss."""
+    rng = np.random.default_rng(seed)
+    for _ in range(60):
+        n_agents, n_tasks = int(rng.integers(1, 14)), int(rng.integers(1, 14))
+        base = -rng.uniform(0, 10, size=(n_agents, n_tasks)) * 10.0 ** rng.integers(-2, 3)
+        base[rng.random(base.shape) < 0.15] = -np.inf
+        features = rng.normal(0, 1, size=(n_tasks, int(rng.integers(1, 5)))) * 10.0 ** rng.integers(-3, 4)
+        kernel = rng.normal(0, 1, size=(n_tasks, n_tasks))
+        kernel = kernel + kernel.T
+        np.fill_diagonal(kernel, 0.0)
+        demonstrated = rng.integers(-1, n_tasks, size=n_agents)
+        decision = "task" if rng.random() < 0.5 else "agent"
+        example = InteractingExample(base, features, demonstrated, decision=decision, interaction=kernel)
+        for loss_scale in (0.0, 1.0, float(rng.uniform(0.1, 5.0))):
+            w = rng.normal(0, 3, size=features.shape[1] + 1)
+            fast, slow = example._solved(w, loss_scale), example._solved_by_numpy(w, loss_scale)
+            np.testing.assert_array_equal(fast[0], slow[0])
+            assert fast[1].tobytes() == slow[1].tobytes() and fast[2:] == slow[2:]
+
+
+def test_more_agents_than_the_compiled_sums_follow_take_numpys_way():
+    rng = np.random.default_rng(9)
+    base, features = -rng.uniform(0, 10, size=(14, 16)), rng.normal(size=(16, 2))
+    example = InteractingExample(base, features, np.arange(14), interaction=np.zeros((16, 16)))
+    plain = AllocationExample(base, features, np.arange(14))
+    w = rng.normal(size=2)
+    np.testing.assert_array_equal(example.predict(np.append(w, 0.0)), plain.predict(w))
+    with pytest.raises(ValueError, match="finite"):
+        InteractingExample(np.full((2, 2), np.nan), np.ones((2, 1)), np.zeros(2, dtype=int),
+                           interaction=np.zeros((2, 2))).loss_augmented(np.zeros(2))
