@@ -133,8 +133,8 @@ class MarketController:
                 if not layout.arrays.eager[layout.world_of[e]]:
                     layout.ask(state, int(e), np.flatnonzero(state.burning[layout.buildings(int(e))]))
         price_batch(layout.arrays, layout.world_of, layout.episode_b_start, episodes, state.health, state.burning,
-               state.asked, state.positions, layout.config.agent_speed, buffers.static, buffers.cached_count,
-               buffers.tasks, buffers.n_tasks, buffers.travel, buffers.features)
+                    state.asked, state.positions, layout.config.agent_speed, buffers.static, buffers.cached_count,
+                    buffers.tasks, buffers.n_tasks, buffers.travel, buffers.features)
         return buffers
 
     # ------------------------------------------------------------------ what the last decision saw
@@ -185,8 +185,8 @@ class Pricing:
 
 
 @njit(cache=True, nogil=True)
-def price_batch(arrays: Arrays, world_of, episode_b_start, episodes, health, burning, asked, positions, speed, static,
-           cached_count, tasks, n_tasks, travel, features):  # pragma: no cover - compiled
+def price_batch(arrays: Arrays, world_of, episode_b_start, episodes, health, burning, asked, positions, speed,
+                static, cached_count, tasks, n_tasks, travel, features):  # pragma: no cover - compiled
     """Each episode's tasks (buildings with health left), travel times (agents x tasks) and features."""
     n_agents = positions.shape[1]
     inverse_speed = 1.0 / speed
@@ -305,7 +305,7 @@ def _decide_and_tick(market, context, changing):  # pragma: no cover - compiled
         environment.decision_inputs(context, changing)
     decided = np.empty((episodes.size, targets.shape[1]), dtype=np.int64)
     price_batch(arrays, world_of, episode_b_start, episodes, health, burning, asked, positions, speed, static,
-           cached_count, tasks, n_tasks, travel, features)
+                cached_count, tasks, n_tasks, travel, features)
     _allocate(episode_b_start, episodes, n_tasks, tasks, burning, travel, features, weights, True, bias, fire_reward,
               decided)
     if spacing != 0.0:
