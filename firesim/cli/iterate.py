@@ -22,7 +22,7 @@ def add_parser(commands) -> None:
                                               "that round k-1's policy visits with a rollout planner on round k-1's "
                                               "market, aggregates the labels and trains again. Each round is "
                                               "measured on the same paired trials against the default and round 0 "
-                                              "(DIR/rounds.jsonl, drawn in DIR/rounds.png); about 3.5 minutes a "
+                                              "(DIR/rounds.jsonl, drawn in DIR/rounds.png); about 3 minutes a "
                                               "round on two cores.")
     iterate.add_argument("--rounds", type=limited("rounds"), required=True, help="rounds after round 0 (1-20)")
     iterate.add_argument("--out", type=output_folder, required=True, metavar="DIR", help="folder for the rounds")
