@@ -228,29 +228,24 @@ def _wrong_decisions(allocation, demonstrated, by_task, n_tasks):  # pragma: no 
 @njit(cache=True, nogil=True)
 def _numpy_sum(a):  # pragma: no cover - compiled
     """float(a.sum()) of a 1-D float64 array of at most 128 entries, as numpy adds: from zero,
-    pairwise in blocks of eight."""
-    return 0.0 + _pairwise(a, 0, a.size)
-
-
-@njit(cache=True, nogil=True)
-def _pairwise(a, start, n):  # pragma: no cover - compiled
-    """numpy's pairwise_sum of a[start:start + n] for n <= 128, one block (its loops/sum.c)."""
+    pairwise in blocks of eight (its loops/sum.c, one block)."""
+    n = a.size
     if n < 8:
         total = 0.0
-        for i in range(start, start + n):
+        for i in range(n):
             total += a[i]
-        return total
-    r = a[start:start + 8].copy()
+        return 0.0 + total
+    r = a[:8].copy()
     i = 8
     while i < n - (n % 8):
         for j in range(8):
-            r[j] += a[start + i + j]
+            r[j] += a[i + j]
         i += 8
     total = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
     while i < n:
-        total += a[start + i]
+        total += a[i]
         i += 1
-    return total
+    return 0.0 + total
 
 
 @dataclass(frozen=True)
