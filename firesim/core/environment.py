@@ -72,16 +72,18 @@ class WorldModel:
     def __init__(self, world: World, config: SimConfig) -> None:
         self.world, self.config = world, config
         self.grid: Grid = rasterise(world, config.cell, config.agent_radius, config.reach)
-        self.fire_grid = firemodel.build_fire_grid(self.grid, config.fire)
         centroids = np.array([b.centroid for b in world.buildings])
         radii = np.array([b.radius for b in world.buildings])
-        self.navigation = NavigationFields(self.grid, centroids, radii)
+        # The fields (the most work) are computed on the pool while this thread builds the rest.
+        self.navigation = NavigationFields(self.grid, centroids, radii, wait=False)
+        self.fire_grid = firemodel.build_fire_grid(self.grid, config.fire)
         self.geometry: WorldGeometry = world_geometry(world)
         self.sizes = np.array([b.area for b in world.buildings])
         self.pieces = static_pieces(world)
         index = world.building_index()
         self.first_fires = np.array([index[f] for f in world.fires], dtype=np.int64)
         self._starts: dict[int, np.ndarray] = {}
+        self.navigation.wait()
 
     def starts(self, n_agents: int) -> np.ndarray:
         """Where n responders start: the world's own starts, else abreast at the station, each

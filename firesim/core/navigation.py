@@ -26,11 +26,15 @@ from firesim.world.grid import EAGER_LIMIT, Grid
 # Neighbour offsets (d_row, d_col); the first four are orthogonal, the last four diagonal.
 _OFFSETS = np.array([(0, 1), (1, 0), (0, -1), (-1, 0), (1, 1), (1, -1), (-1, -1), (-1, 1)])
 _CELLS_PER_THREAD = 50_000  # field cells worth handing to a thread of their own
+_CELLS_PER_PIECE = 20_000  # the same while the caller does other work: smaller pieces, for the two ends to meet
 
 
 class NavigationFields:
-    def __init__(self, grid: Grid, centroids: np.ndarray | None = None, radii: np.ndarray | None = None) -> None:
-        """centroids, radii: (B, 2) and (B,) of the buildings, for straight-line estimates in large worlds."""
+    def __init__(self, grid: Grid, centroids: np.ndarray | None = None, radii: np.ndarray | None = None,
+                 wait: bool = True) -> None:
+        """centroids, radii: (B, 2) and (B,) of the buildings, for straight-line estimates in large worlds.
+        With wait=False a small world's fields are computed on the pool while the caller goes
+        on (the world model's other parts); `wait` then helps finish them. Every method waits."""
         self.grid = grid
         self.eager = len(grid.reach) <= EAGER_LIMIT or centroids is None
         self.centroids, self.radii = centroids, radii
@@ -40,10 +44,6 @@ class NavigationFields:
         self.moves, self.move_mask, self.neighbour = _moves(passable, _OFFSETS)
         self.step_length = np.where(np.arange(8) < 4, grid.cell, grid.cell * math.sqrt(2.0))
         self._step_offset = (_OFFSETS[:, 0] * cols + _OFFSETS[:, 1]).astype(np.int64)  # flat index of each move
-        # An agent pushed onto a blocked cell heads for the nearest passable one.
-        _, (near_r, near_c) = distance_transform_edt(~passable, return_indices=True)
-        self.nearest_passable = (near_r * cols + near_c).ravel()
-        self.centres = _centres(rows, cols, grid.cell)  # grid.centres of every cell, in one pass
         ring_cells = [np.asarray(r, dtype=np.int64) for r in grid.reach]
         self._ring_start = np.concatenate([[0], np.cumsum([r.size for r in ring_cells])]).astype(np.int64)
         self._ring_cells = np.concatenate(ring_cells) if ring_cells else np.empty(0, np.int64)
@@ -51,33 +51,58 @@ class NavigationFields:
         # at field_start[k] (-1 until computed), so a look-up is a single index.
         self.fields = np.empty(0, dtype=np.float32)
         self.field_start = np.full(len(grid.reach), -1, dtype=np.int64)
-        if self.eager:
+        self._pending: tuple[threads.Started, np.ndarray, np.ndarray] | None = None
+        if self.eager and wait:
             self.ensure(np.arange(len(grid.reach)))
+        elif self.eager:
+            jobs, missing, starts = self._jobs(np.arange(len(grid.reach)), _CELLS_PER_PIECE, len(grid.reach))
+            self._pending = (threads.Started(fill_fields, jobs), missing, starts)
+        # An agent pushed onto a blocked cell heads for the nearest passable one.
+        _, (near_r, near_c) = distance_transform_edt(~passable, return_indices=True)
+        self.nearest_passable = (near_r * cols + near_c).ravel()
+        self.centres = _centres(rows, cols, grid.cell)  # grid.centres of every cell, in one pass
 
     @property
     def known(self) -> int:
         """How many fields are computed."""
+        self.wait()
         return int((self.field_start >= 0).sum())
 
     def ensure(self, buildings: np.ndarray) -> np.ndarray:
         """Compute the fields of these buildings not known yet; returns those it computed."""
-        buildings = np.asarray(buildings, dtype=np.int64)
-        missing = np.unique(buildings[self.field_start[buildings] < 0])
-        if missing.size:
-            n, used = self.grid.n_cells, self.known * self.grid.n_cells
-            if used + missing.size * n > self.fields.size:  # grow by doubling: appends stay cheap
-                capacity = min(max(2 * self.fields.size, used + missing.size * n, 16 * n), len(self.field_start) * n)
-                grown = np.empty(capacity, np.float32)
-                grown[:used] = self.fields[:used]
-                self.fields = grown
-            starts = used + n * np.arange(missing.size)
-            # Fields are independent: spread them over the cores once there is enough work.
-            pieces = min(threads.THREADS, missing.size, max(1, missing.size * n // _CELLS_PER_THREAD))
-            threads.run_all(fill_fields, [(self.fields, starts[part], missing[part], self._ring_start, self._ring_cells,
-                                           self.move_mask, self._step_offset, self.step_length)
-                                          for part in np.array_split(np.arange(missing.size), pieces)])
-            self.field_start[missing] = starts
+        self.wait()
+        jobs, missing, starts = self._jobs(np.asarray(buildings, dtype=np.int64), _CELLS_PER_THREAD, threads.THREADS)
+        threads.run_all(fill_fields, jobs)
+        self.field_start[missing] = starts
         return missing
+
+    def wait(self) -> None:
+        """Finish the fields begun on the pool (`wait=False`), the calling thread taking the pieces not begun."""
+        if self._pending is not None:
+            started, missing, starts = self._pending
+            self._pending = None
+            started.join()
+            self.field_start[missing] = starts
+
+    def _jobs(self, buildings: np.ndarray, cells_per_piece: int,
+              most_pieces: int) -> tuple[list[tuple], np.ndarray, np.ndarray]:
+        """`fill_fields` jobs for the fields of these buildings not known yet, in at most
+        `most_pieces` pieces of about `cells_per_piece` field cells; the buildings, and where
+        their fields will start."""
+        missing = np.unique(buildings[self.field_start[buildings] < 0])
+        if not missing.size:
+            return [], missing, missing
+        n, used = self.grid.n_cells, self.known * self.grid.n_cells
+        if used + missing.size * n > self.fields.size:  # grow by doubling: appends stay cheap
+            capacity = min(max(2 * self.fields.size, used + missing.size * n, 16 * n), len(self.field_start) * n)
+            grown = np.empty(capacity, np.float32)
+            grown[:used] = self.fields[:used]
+            self.fields = grown
+        starts = used + n * np.arange(missing.size)
+        pieces = min(most_pieces, missing.size, max(1, missing.size * n // cells_per_piece))
+        jobs = [(self.fields, starts[part], missing[part], self._ring_start, self._ring_cells, self.move_mask,
+                 self._step_offset, self.step_length) for part in np.array_split(np.arange(missing.size), pieces)]
+        return jobs, missing, starts
 
     def distance(self, building: int) -> np.ndarray:
         """(n_cells,) float32 metres to the building's ring; inf where unreachable or blocked."""

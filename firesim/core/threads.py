@@ -28,6 +28,27 @@ def _forget_pool() -> None:
 os.register_at_fork(after_in_child=_forget_pool)
 
 
+class Started:
+    """Jobs handed to the pool while the calling thread does other work; `join` then runs on
+    the calling thread, from the last, every job no pool thread has begun, and waits for the
+    rest: the two ends of the list meet wherever the work happens to balance."""
+
+    def __init__(self, work: Callable[..., Any], jobs: Sequence[tuple]) -> None:
+        self._work, self._jobs = work, list(jobs)
+        self._futures = [_pool().submit(work, *job) for job in self._jobs]
+
+    def join(self) -> list:
+        results: list = [None] * len(self._jobs)
+        mine = [False] * len(self._jobs)
+        for k in range(len(self._jobs) - 1, -1, -1):
+            if self._futures[k].cancel():  # not begun: ours
+                results[k], mine[k] = self._work(*self._jobs[k]), True
+        for k, future in enumerate(self._futures):
+            if not mine[k]:
+                results[k] = future.result()
+        return results
+
+
 def run_all(work: Callable[..., Any], jobs: Sequence[tuple]) -> list:
     """work(*job) for every job, in order: the first on the calling thread, the others on the pool's."""
     if len(jobs) <= 1:

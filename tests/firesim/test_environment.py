@@ -246,6 +246,31 @@ def test_navigation_fields_are_scipys_dijkstra_on_random_grids():
         np.testing.assert_array_equal(nav.distance(0), want.astype(np.float32), err_msg=f"grid {trial}")
 
 
+def test_fields_begun_on_the_pool_are_the_fields_waited_for():
+    """A world model builds its fields on the pool while it builds the rest (`wait=False`):
+    the same fields, every method waiting for them first."""
+    for seed in range(6):
+        grid = WorldModel(generate_world(18, EpisodeSeeds.from_seed(seed).world), CONFIG).grid
+        waited = navigation.NavigationFields(grid)
+        begun = navigation.NavigationFields(grid, wait=False)
+        assert begun.known == len(grid.reach)  # waits
+        np.testing.assert_array_equal(begun.fields, waited.fields)
+        np.testing.assert_array_equal(begun.field_start, waited.field_start)
+        later = navigation.NavigationFields(grid, wait=False)
+        np.testing.assert_array_equal(later.distance(3), waited.distance(3))
+
+
+def test_started_jobs_each_run_once_and_come_back_in_order():
+    """`threads.Started`: whichever thread takes a job, each runs once, results in the jobs' order."""
+    from firesim.core import threads
+
+    for count in (0, 1, 2, 7, 40):
+        ran: list[int] = []
+        started = threads.Started(lambda k: ran.append(k) or k * k, [(k,) for k in range(count)])
+        assert started.join() == [k * k for k in range(count)]
+        assert sorted(ran) == list(range(count))
+
+
 def test_an_expert_rollout_is_the_environments_fire_draw_for_draw():
     """With nobody fighting the fire, a rollout's future is the environment's fire fed the same draws."""
     sim = make_simulation(6, replace(CONFIG, fire=replace(CONFIG.fire, aftershock_rate=0.0)))
