@@ -123,16 +123,18 @@ class Observer:
                      pricing.travel, pricing.features, _COLUMN_HIGH, out, masks)
         after = environment.step_compiled(layout, state, _tick_and_observe, (observing,), targets,
                                           targets != UNASSIGNED)
-        struck = [e for e in range(layout.n_episodes) if after.struck[e].size]  # aftershocks come after the tick
-        if struck:
-            self.observe(layout, after, struck, out, masks, rows=struck)
+        if not layout.poisson_compiled:  # the aftershocks were struck after the tick, in Python
+            struck = [e for e in range(layout.n_episodes) if after.struck[e].size]
+            if struck:
+                self.observe(layout, after, struck, out, masks, rows=struck)
         return after
 
 
 @njit(cache=True, nogil=True)
 def _tick_and_observe(observing, context, changing):  # pragma: no cover - compiled
-    """The tick of a job's episodes (`environment._tick_job`), then their pricing by the default
-    market and their observations (`_observe`, episode e into row e) of the state it made."""
+    """The tick of a job's episodes (`environment._tick_job`, its aftershocks struck), then their
+    pricing by the default market and their observations (`_observe`, episode e into row e) of
+    the state it made."""
     asked, static, cached_count, tasks, n_tasks, travel, features, column_high, out, masks = observing
     environment._tick_job(context, changing)
     arrays, world_of, episode_b_start, episodes, positions, speed, _, _ = environment.decision_inputs(context, changing)

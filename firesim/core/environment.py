@@ -243,7 +243,7 @@ class Layout:
                 self.world_of, self.episode_c_start, self.episode_b_start, config.agent_speed, config.substeps,
                 config.dt / config.substeps, where.spaces, where.bodies, *chipmunk.LAYOUT, config.fire.suppression,
                 self.fire_constants, fire.next_double, fire.states, after.next_double, after.states,
-                self.poisson_compiled, math.exp(-self.aftershock_lambda)))
+                self.poisson_compiled, math.exp(-self.aftershock_lambda), after.next_uint32))
             self._context_key = (self.arrays, state.bodies, state.fire_rngs, state.aftershock_rngs)  # held: ids kept
         return self._context
 
@@ -444,7 +444,9 @@ def step_compiled(layout: Layout, state: BatchState, kernel, leading: tuple, tar
 
 
 class TickOutputs(NamedTuple):
-    """What the compiled tick writes: the next state's arrays, and each episode's aftershock count."""
+    """What the compiled tick writes: the next state's arrays, each episode's aftershock count
+    left for Python to strike (none where the tick counted them: it strikes them itself) and
+    the buildings its strikes set burning."""
 
     fuel: np.ndarray
     intensity: np.ndarray
@@ -454,6 +456,7 @@ class TickOutputs(NamedTuple):
     working: np.ndarray
     resting: np.ndarray
     counts: np.ndarray
+    struck: np.ndarray
 
 
 def tick_jobs(layout: Layout, state: BatchState, targets: np.ndarray,
@@ -469,9 +472,9 @@ def tick_jobs(layout: Layout, state: BatchState, targets: np.ndarray,
     positions, resting = state.positions.copy(), state.resting.copy()
     outputs = TickOutputs(np.empty(n_cells), np.empty(n_cells), np.empty(n_buildings),
                           np.empty(n_buildings, dtype=np.bool_), positions, np.empty(targets.shape, dtype=np.bool_),
-                          resting, np.zeros(layout.n_episodes, dtype=np.int64))
+                          resting, np.zeros(layout.n_episodes, dtype=np.int64), np.zeros(n_buildings, dtype=np.bool_))
     changing = (positions, targets, heading, resting, state.fuel, state.intensity, outputs.working, outputs.fuel,
-                outputs.intensity, outputs.health, outputs.burning, outputs.counts)
+                outputs.intensity, outputs.health, outputs.burning, outputs.counts, outputs.struck)
     context = layout.tick_context(state)
     return [(context, (part, *changing)) for part in layout.episode_parts], outputs
 
@@ -490,22 +493,58 @@ def _tick_job(context, changing):  # pragma: no cover - compiled
     """`_tick` on a job of `tick_jobs`."""
     (world_of, episode_c_start, episode_b_start, speed, substeps, sub_dt, spaces, bodies, position_at, velocity_at,
      space_step, suppression, constants, fire_next, fire_states, after_next, after_states, draw_counts,
-     limit) = context.statics
+     limit, after_next32) = context.statics
     (episodes, positions, targets, heading, resting, fuel, intensity, working, new_fuel, new_intensity, health, burning,
-     counts) = changing
+     counts, struck) = changing
     velocities, arrived = np.empty(positions.shape), np.zeros(targets.shape, dtype=np.bool_)  # work space
     draws = np.empty(fuel.size)  # the episodes' slices are drawn into
     _tick(context.arrays, world_of, positions, targets, heading, speed, velocities, arrived, resting, substeps,
           sub_dt, spaces, bodies, position_at, velocity_at, space_step, episode_c_start, episode_b_start, episodes,
           fuel, intensity, draws, working, suppression, constants, new_fuel, new_intensity, health, burning,
           fire_next, fire_states, after_next, after_states, draw_counts, limit, counts)
+    if draw_counts:
+        for e in episodes:
+            if counts[e]:
+                _strike(context.arrays, world_of, episode_c_start, episode_b_start, e, counts[e], after_next32[e],
+                        after_next[e], after_states[e], constants[4], new_fuel, new_intensity, burning, struck)
+                counts[e] = 0  # struck here
+
+
+@njit(cache=True, nogil=True)
+def _strike(arrays, world_of, episode_c_start, episode_b_start, e, count, next_uint32, next_double, state, ignition,
+            fuel, intensity, burning, struck):  # pragma: no cover - compiled
+    """Episode e's `count` aftershocks struck as `_aftershocks` strikes them, number for number
+    from its stream: every strike's building (`Generator.integers`), then every strike's cell
+    in it, each taking where it finds fuel and no fire (all tested before any ignites)."""
+    w, b0, c0 = world_of[e], episode_b_start[e], episode_c_start[e]
+    wb0 = arrays.b_start[w]
+    buildings, cells = np.empty(count, dtype=np.int64), np.empty(count, dtype=np.int64)
+    for k in range(count):
+        buildings[k] = streams.bounded_one(next_uint32, state, episode_b_start[e + 1] - b0)
+    for k in range(count):
+        b = buildings[k]
+        offset = np.int64(streams.call_next_double(next_double, state) * arrays.cell_count[wb0 + b])
+        cells[k] = c0 + arrays.first_cell[wb0 + b] + offset
+    takes = np.empty(count, dtype=np.bool_)
+    for k in range(count):
+        takes[k] = fuel[cells[k]] > 0.0 and intensity[cells[k]] == 0.0
+    for k in range(count):
+        if takes[k]:
+            intensity[cells[k]] = ignition
+            burning[b0 + buildings[k]] = True  # fuel is untouched, so health is too
+            struck[b0 + buildings[k]] = True
 
 
 def next_state(layout: Layout, state: BatchState, targets: np.ndarray, outputs: TickOutputs) -> BatchState:
     """The state after the tick that wrote `outputs`: its aftershocks struck, the rest carried on."""
     struck = (_NONE,) * layout.n_episodes
     counts = outputs.counts
-    if np.count_nonzero(counts):  # a tenth of the time of counts.any() on a small array
+    if np.count_nonzero(outputs.struck):  # struck inside the tick
+        hit = list(struck)
+        for e in np.unique(np.searchsorted(layout.episode_b_start, np.flatnonzero(outputs.struck), side="right") - 1):
+            hit[e] = np.flatnonzero(outputs.struck[layout.buildings(e)])
+        struck = tuple(hit)
+    if np.count_nonzero(counts):  # left to strike here (a tenth of the time of counts.any() on a small array)
         hit = list(struck)
         for e in np.flatnonzero(counts):
             hit[e] = _aftershocks(layout, e, int(counts[e]), state.aftershock_rngs[e], outputs.fuel,
@@ -531,7 +570,7 @@ def _step_through_pymunk(layout: Layout, state: BatchState, targets: np.ndarray,
                                    state.resting.copy())
     outputs = TickOutputs(np.empty(n_cells), np.empty(n_cells), np.empty(n_buildings),
                           np.empty(n_buildings, dtype=np.bool_), positions, heading & arrived, resting,
-                          np.zeros(layout.n_episodes, dtype=np.int64))
+                          np.zeros(layout.n_episodes, dtype=np.int64), np.zeros(n_buildings, dtype=np.bool_))
     _burn(arrays, layout.world_of, layout.episode_c_start, layout.episode_b_start, layout.episodes, state.fuel,
           state.intensity, draws, targets, outputs.working, config.fire.suppression, layout.fire_constants,
           outputs.fuel, outputs.intensity, outputs.health, outputs.burning)

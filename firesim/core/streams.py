@@ -25,12 +25,14 @@ from firesim.core.recent import Recent
 
 
 class Streams:
-    """The state addresses and `next_double` of a tuple of generators."""
+    """The state addresses, `next_double` and `next_uint32` of a tuple of generators."""
 
     def __init__(self, generators: tuple[np.random.Generator, ...]) -> None:
         interfaces = [g.bit_generator.ctypes for g in generators]
         self.states = np.array([i.state_address for i in interfaces], dtype=np.intp)
         self.next_double = np.array([ctypes.cast(i.next_double, ctypes.c_void_p).value for i in interfaces],
+                                    dtype=np.intp)
+        self.next_uint32 = np.array([ctypes.cast(i.next_uint32, ctypes.c_void_p).value for i in interfaces],
                                     dtype=np.intp)
 
 
@@ -92,6 +94,16 @@ def call_next_double(typingctx, function, state):
     return types.float64(types.intp, types.intp), codegen
 
 
+@intrinsic
+def call_next_uint32(typingctx, function, state):
+    """next_uint32(state), called through its address."""
+    def codegen(context, builder, signature, args):
+        kind = ir.FunctionType(ir.IntType(32), [ir.IntType(8).as_pointer()])
+        callee = builder.inttoptr(args[0], kind.as_pointer())
+        return builder.call(callee, [builder.inttoptr(args[1], ir.IntType(8).as_pointer())])
+    return types.uint32(types.intp, types.intp), codegen
+
+
 def compiled_poisson(lam: float) -> bool:
     """Whether `poisson_one` draws Poisson(lam) as numpy does (numpy multiplies uniforms below
     10, and returns 0 without drawing at 0)."""
@@ -115,6 +127,32 @@ def poisson_one(function, state, limit):  # pragma: no cover - compiled
             count += 1
         else:
             return count
+
+
+BOUNDED_LIMIT = 2**32  # `bounded_one` draws as numpy does for every high up to this
+
+
+@njit(cache=True, nogil=True)
+def bounded_one(function, state, high):  # pragma: no cover - compiled
+    """The generator's next `Generator.integers(high)`, 1 <= high <= BOUNDED_LIMIT, from its
+    `next_uint32` (`function`): numpy's Lemire rejection for a 32-bit range (its
+    random_bounded_uint64_fill, which buffers nothing for 32 bits: an array of them is drawn
+    as the same numbers one at a time)."""
+    rng = np.uint64(high - 1)
+    if rng == np.uint64(0):
+        return np.int64(0)
+    low32 = np.uint64(0xFFFFFFFF)
+    if rng == low32:
+        return np.int64(call_next_uint32(function, state))
+    excl = rng + np.uint64(1)
+    m = np.uint64(call_next_uint32(function, state)) * excl
+    left = m & low32
+    if left < excl:
+        threshold = (low32 - rng) % excl
+        while left < threshold:
+            m = np.uint64(call_next_uint32(function, state)) * excl
+            left = m & low32
+    return np.int64(m >> np.uint64(32))
 
 
 @njit(cache=True, nogil=True)

@@ -4,13 +4,14 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from numba import njit
 from scipy import sparse
 from scipy.sparse.csgraph import dijkstra
 
 from firesim.control.episode import Simulation, make_simulation
 from firesim.control.expert import Expert, Situation
 from firesim.control.market import MarketController
-from firesim.core import environment, navigation
+from firesim.core import environment, navigation, streams
 from firesim.core.batch import run_batch, step_all
 from firesim.core.environment import EpisodeSeeds, Layout, SimConfig, WorldModel
 from firesim.core.fire import advance
@@ -264,9 +265,13 @@ def test_started_jobs_each_run_once_and_come_back_in_order():
     """`threads.Started`: whichever thread takes a job, each runs once, results in the jobs' order."""
     from firesim.core import threads
 
+    def square(k: int, ran: list[int]) -> int:
+        ran.append(k)
+        return k * k
+
     for count in (0, 1, 2, 7, 40):
         ran: list[int] = []
-        started = threads.Started(lambda k: ran.append(k) or k * k, [(k,) for k in range(count)])
+        started = threads.Started(square, [(k, ran) for k in range(count)])
         assert started.join() == [k * k for k in range(count)]
         assert sorted(ran) == list(range(count))
 
@@ -385,6 +390,57 @@ def test_compiled_draws_are_the_generators_own(lam):
                                                            in zip(theirs, starts[:-1], starts[1:], strict=True)]))
         np.testing.assert_array_equal(streams.poisson_counts(ours, lam), [g.poisson(lam) for g in theirs])
     assert [g.bit_generator.state for g in ours] == [g.bit_generator.state for g in theirs]
+
+
+@njit(cache=False)
+def _bounded_then_uniform(next_uint32, next_double, state, highs, out, uniforms):  # pragma: no cover - compiled
+    for k in range(highs.size):
+        out[k] = streams.bounded_one(next_uint32, state, highs[k])
+        uniforms[k] = streams.call_next_double(next_double, state)
+
+
+def test_compiled_bounded_draws_are_the_generators_own():
+    """`streams.bounded_one` is `Generator.integers(high)` for any high up to 2**32 (the
+    edges, powers of two, random ones), interleaved with doubles, after a half-used 64-bit
+    draw or not; and a `size=` array of them is the same numbers one at a time."""
+    rng = np.random.default_rng(17)
+    edges = [1, 2, 3, 2**31, 2**31 + 1, 2**32 - 1, streams.BOUNDED_LIMIT]
+    for trial in range(200):
+        ours, theirs = (np.random.default_rng(trial) for _ in range(2))
+        if trial % 2:  # PCG64 keeps the other half of a 64-bit draw for the next 32-bit one
+            ours.integers(7), theirs.integers(7)
+        highs = np.concatenate([edges, rng.integers(1, 2**32, size=20), rng.integers(1, 40, size=20)]).astype(np.int64)
+        known = streams.Streams((ours,))
+        out, uniforms = np.empty(highs.size, dtype=np.int64), np.empty(highs.size)
+        _bounded_then_uniform(known.next_uint32[0], known.next_double[0], known.states[0], highs, out, uniforms)
+        for k, high in enumerate(highs):
+            assert (out[k], uniforms[k]) == (theirs.integers(int(high)), theirs.random()), f"trial {trial}, high {high}"
+        assert ours.bit_generator.state == theirs.bit_generator.state
+    many, one_by_one = np.random.default_rng(5), np.random.default_rng(5)
+    assert many.integers(18, size=50).tolist() == [int(one_by_one.integers(18)) for _ in range(50)]
+
+
+def test_aftershocks_struck_inside_the_tick_are_pythons():
+    """With the counts drawn in the tick, its aftershocks are struck there too (`_strike`):
+    the same strikes, number for number, as `_aftershocks` in Python after the tick, on a
+    batch whose aftershocks come often enough that a tick sees several in one episode."""
+    config = replace(SimConfig(), fire=replace(SimConfig().fire, aftershock_rate=0.6))
+    models = [WorldModel(generate_world(18, EpisodeSeeds.from_seed(s).world), config) for s in range(10)]
+    runs = []
+    for inside in (True, False):
+        layout = Layout(models, np.arange(20) % 10)
+        layout.poisson_compiled = inside  # counted, and struck, inside the tick, or after it in Python
+        state, controller, states = environment.reset(layout, list(range(20))), MarketController(), []
+        for _ in range(120):
+            state = environment.step(layout, state, controller.decide(layout, state, layout.episodes))
+            states.append(state)
+        runs.append(states)
+    several = sum(s.size > 1 for state in runs[0] for s in state.struck)
+    assert several, "no tick struck two buildings of one episode: the test lost its case"
+    for a, b in zip(*runs, strict=True):
+        for name in STATE_ARRAYS:
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+        assert all(np.array_equal(x, y) for x, y in zip(a.struck, b.struck, strict=True))
 
 
 @pytest.mark.parametrize("cores", [1, 2, 3, 4])
