@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from firesim.control.market import MarketController
 from firesim.control.protocols import Controller, Policy
@@ -129,6 +130,13 @@ class Simulation:
         return self.controller.market_of(self.layout, 0)
 
     @property
+    def market_tasks(self) -> np.ndarray | None:
+        """The tasks of `market`, without pricing the rest of it again (recordings ask every tick)."""
+        if not isinstance(self.controller, MarketController) or self.state.tick == 0 or self.outside:
+            return None
+        return self.controller.tasks_of(self.layout, 0)
+
+    @property
     def bias(self) -> np.ndarray | None:
         if not isinstance(self.controller, MarketController) or self.state.tick == 0 or self.outside:
             return None
@@ -143,20 +151,27 @@ class Simulation:
     def events(self) -> TickEvents:
         """What happened in the last tick (computed on demand: only recordings ask)."""
         state = self.state
-        was_burning, old_health = state.previous_burning, state.previous_health
-        return TickEvents(
-            ignited=np.flatnonzero(state.burning & ~was_burning),
-            aftershocks=state.struck[0],
-            extinguished=np.flatnonzero(was_burning & ~state.burning & (state.health > 0)),
-            burnt_out=np.flatnonzero((state.health <= 0) & (old_health > 0)),
-            reassigned=np.flatnonzero(state.targets[0] != state.previous_targets[0]),
-        )
+        ignited, extinguished, burnt_out, reassigned = _events(state.burning, state.previous_burning, state.health,
+                                                               state.previous_health, state.targets[0],
+                                                               state.previous_targets[0])
+        return TickEvents(ignited=ignited, aftershocks=state.struck[0], extinguished=extinguished,
+                          burnt_out=burnt_out, reassigned=reassigned)
 
     def fire_image(self) -> np.ndarray:
         """(rows, cols) float32 intensity of every grid cell, for pictures."""
         image = np.zeros(self.grid.n_cells, dtype=np.float32)
         image[self.fire_grid.cell_index] = self.state.intensity
         return image.reshape(self.grid.shape)
+
+
+@njit(cache=True)
+def _events(burning, was_burning, health, old_health, targets, old_targets):  # pragma: no cover - compiled
+    """`Simulation.events`' buildings that caught fire, were put out (value left) and burnt out
+    in the last tick, and the responders whose target changed: one call, not a dozen of numpy's."""
+    ignited = np.flatnonzero(burning & ~was_burning)
+    extinguished = np.flatnonzero(was_burning & ~burning & (health > 0.0))
+    burnt_out = np.flatnonzero((health <= 0.0) & (old_health > 0.0))
+    return ignited, extinguished, burnt_out, np.flatnonzero(targets != old_targets)
 
 
 # ------------------------------------------------------------------ episodes

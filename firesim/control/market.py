@@ -153,6 +153,10 @@ class MarketController:
         reward = layout.config.fire_reward * (features.column("fire") > 0)  # burning when it was priced
         return TaskMarket(features.tasks, features, reward[None, :] - travel, travel.copy())
 
+    def tasks_of(self, layout: Layout, episode: int) -> np.ndarray:
+        """The buildings the episode's last decision priced (`market_of`'s tasks, without the rest)."""
+        return self._buffers.tasks[self._buffers.task_slice(layout, episode)].copy()
+
     def bias_of(self, layout: Layout, episode: int) -> np.ndarray:
         return self._buffers.bias[self._buffers.task_slice(layout, episode)].copy()
 

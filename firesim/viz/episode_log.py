@@ -101,10 +101,11 @@ class EpisodeLog:
         batch.burning.append(sim.burning)
         batch.fuel.append(sim.fire_state.fuel)
         batch.intensity.append(sim.fire_state.intensity)
-        market, bias = sim.market, sim.bias
-        batch.bias_tasks.append(None if market is None else market.tasks)
+        tasks, bias = sim.market_tasks, sim.bias
+        batch.bias_tasks.append(tasks)
         batch.bias.append(bias)
-        if market is not None and bias is not None and tick % LABEL_EVERY == 0:
+        if tasks is not None and bias is not None and tick % LABEL_EVERY == 0:
+            market = sim.market
             shares = explain.contributions(sim.policy, market)
             batch.label_ticks.append(tick)
             batch.labels.append(explain.bias_labels(self.ids, market.tasks, bias, shares, self.names))

@@ -97,3 +97,27 @@ def test_value_remaining_is_a_fraction_and_episodes_end():
     sim = make_simulation(0, SimConfig())
     value = run_episode(sim, 100)
     assert 0.0 <= value <= 1.0 and sim.tick == 100
+
+
+def test_a_ticks_events_and_the_markets_tasks_are_their_definitions():
+    """`Simulation.events` (one compiled call) is what the state's arrays say, tick for tick over
+    episodes with ignitions, aftershocks, fires put out and buildings burnt out; `market_tasks`
+    is the last decision's market's tasks."""
+    from firesim.control.names import resolve_policy
+
+    seen = {"ignited": 0, "extinguished": 0, "burnt_out": 0, "reassigned": 0}
+    for seed, policy in ((3, None), (8, resolve_policy("iterated"))):
+        sim = make_simulation(seed, SimConfig(), policy=policy)
+        assert sim.market_tasks is None  # nothing decided yet
+        for _ in range(400):
+            sim.step()
+            state, events = sim.state, sim.events
+            want = {"ignited": np.flatnonzero(state.burning & ~state.previous_burning),
+                    "extinguished": np.flatnonzero(state.previous_burning & ~state.burning & (state.health > 0)),
+                    "burnt_out": np.flatnonzero((state.health <= 0) & (state.previous_health > 0)),
+                    "reassigned": np.flatnonzero(state.targets[0] != state.previous_targets[0])}
+            for name, value in want.items():
+                np.testing.assert_array_equal(getattr(events, name), value, err_msg=name)
+                seen[name] += value.size
+            np.testing.assert_array_equal(sim.market_tasks, sim.market.tasks)
+    assert all(seen.values()), f"some kind of event never happened: {seen}"
