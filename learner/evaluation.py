@@ -229,17 +229,21 @@ class TrialRunner:
         for _, row in self.run_jobs([TrialJob(trials, spec, seeds, missing, batch_size)]):
             yield row
 
-    def run_jobs(self, jobs: list[TrialJob]) -> Iterator[tuple[int, dict]]:
+    def run_jobs(self, jobs: list[TrialJob], meanwhile: Callable[[], None] | None = None) -> Iterator[tuple[int, dict]]:
         """Yield (the job's index, a row) as the batches of all the jobs finish. The jobs share
         the workers, their batches handed out in the order given: put the longest kind first,
-        and the short ones fill the workers that free up while the last long batch runs."""
+        and the short ones fill the workers that free up while the last long batch runs.
+        `meanwhile()` is called once every batch is handed out (the workers forked), for work
+        of the caller's that the trials need not wait for (imports for the summary)."""
         tasks = [(j, batch) for j, job in enumerate(jobs) for batch in job.batches(self.workers)]
         if not tasks:
             return
+        meanwhile = meanwhile or (lambda: None)
         if self._client is not None:
-            yield from _run_dask(self._client, self.scheduler, jobs, tasks)
+            yield from _run_dask(self._client, self.scheduler, jobs, tasks, meanwhile)
             return
         if self.workers == 1 or len(tasks) == 1:
+            meanwhile()
             for j, batch in tasks:
                 job = jobs[j]
                 for row in job.trials(batch, [job.seeds[i] for i in batch], job.spec):
@@ -250,6 +254,7 @@ class TrialRunner:
         with ProcessPoolExecutor(max_workers=min(self.workers, len(tasks)), initializer=_die_with_parent,
                                  initargs=(os.getpid(),)) as pool:
             futures = {pool.submit(run_trials, *_task_arguments(jobs[j], batch)): j for j, batch in tasks}
+            meanwhile()
             try:
                 for future in as_completed(futures):
                     for row in future.result():
@@ -322,13 +327,14 @@ def _dask_client(scheduler: str | None, workers: int):
 _LOST_AFTER = 60.0  # seconds without a scheduler before the batch gives up
 
 
-def _run_dask(client, scheduler: str | None, jobs: list[TrialJob], tasks: list[tuple[int, list[int]]]
-              ) -> Iterator[tuple[int, dict]]:
+def _run_dask(client, scheduler: str | None, jobs: list[TrialJob], tasks: list[tuple[int, list[int]]],
+              meanwhile: Callable[[], None]) -> Iterator[tuple[int, dict]]:
     """Submit one task per batch of trials (a lost worker costs one batch's work: Dask runs it
     again elsewhere) and yield (job, row) as they finish; a lost scheduler is a SchedulerError."""
     from dask.distributed import wait
 
     job_of = {client.submit(run_trials, *_task_arguments(jobs[j], batch), pure=False): j for j, batch in tasks}
+    meanwhile()
     pending = set(job_of)
     lost_since = None
     try:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy import stats
 
 
 def paired_test(policy: np.ndarray, baseline: np.ndarray) -> dict:
@@ -12,9 +11,16 @@ def paired_test(policy: np.ndarray, baseline: np.ndarray) -> dict:
     difference = np.asarray(policy, float) - np.asarray(baseline, float)
     wins, losses = int((difference > 0).sum()), int((difference < 0).sum())
     nonzero = difference[difference != 0]
+    from scipy import stats  # here: half a second to import, which a comparison does while its trials run
+
     p_wilcoxon = float(stats.wilcoxon(nonzero, alternative="two-sided").pvalue) if nonzero.size else 1.0
     return {"mean_difference": float(difference.mean()), "wins": wins, "losses": losses,
             "ties": len(difference) - wins - losses, "p_value": p_wilcoxon}
+
+
+def prepare() -> None:
+    """Import what the tests need, ahead (`TrialRunner.run_jobs`' meanwhile)."""
+    from scipy import stats  # noqa: F401
 
 
 def mean_interval(values: np.ndarray, seed: int, resamples: int = 10_000) -> list[float]:
@@ -36,6 +42,8 @@ def paired_summary(policy: np.ndarray, baseline: np.ndarray, rng: np.random.Gene
     means = difference[resampled].mean(axis=1)
     low, high = np.quantile(means, [0.025, 0.975])
     decided = test["wins"] + test["losses"]
+    from scipy import stats
+
     p_sign = float(stats.binomtest(test["wins"], decided, 0.5).pvalue) if decided else 1.0
     return {
         "trials": n, "wins": test["wins"], "losses": test["losses"], "ties": test["ties"],

@@ -8,6 +8,14 @@ from pathlib import Path
 import numpy as np
 
 
+def prepare() -> None:
+    """Import matplotlib (about half a second) ahead of the first plot, headless."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot  # noqa: F401
+
+
 def save_figure(figure, path: Path, dpi: int = 110) -> None:
     """Write a matplotlib figure to a PNG whole or not at all (a temporary file, then a rename), and close it."""
     import matplotlib.pyplot as plt

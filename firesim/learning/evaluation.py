@@ -15,8 +15,10 @@ from firesim.core.batch import run_batch
 from firesim.core.environment import EpisodeSeeds, Layout, SimConfig, WorldModel
 from firesim.world.files import load_world
 from firesim.world.town import World, generate_world
+from learner import statistics
 from learner.evaluation import TrialJob, TrialLog, TrialRunner, file_digest, read_rows, trial_seeds
 from learner.statistics import paired_summary
+from plumbing import plots
 from plumbing.inputs import atomic_write_text, strict_json
 from plumbing.plots import write_histogram
 
@@ -108,7 +110,7 @@ def compare(spec: FireTrialSpec, trials: int, seed: int, out: Path, executor: st
         with Comparison(spec, trials, seed, out, resume) as comparison:
             if on_row is not None and comparison.done:
                 on_row(comparison.done)
-            for _, row in runner.run_jobs([comparison.job()]):
+            for _, row in runner.run_jobs([comparison.job()], meanwhile=prepare_summary):
                 if comparison.add(row) and on_row is not None:
                     on_row(1)
     finally:
@@ -163,6 +165,12 @@ def policy_digests(spec: FireTrialSpec) -> dict[str, str]:
     """sha256 of each policy file of the comparison: a resumed batch must use the same policies."""
     roles = (("policy", spec.policy), ("baseline", spec.baseline))
     return {role: file_digest(policy_file(name)) for role, name in roles if policy_file(name) is not None}
+
+
+def prepare_summary() -> None:
+    """What `summarise` imports (scipy's tests, matplotlib), imported while the trials run."""
+    statistics.prepare()
+    plots.prepare()
 
 
 def summarise(spec: FireTrialSpec, out: Path, seed: int) -> dict:

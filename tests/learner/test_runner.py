@@ -58,3 +58,21 @@ def test_dask_gives_the_rows_the_local_pool_gives():
     finally:
         local.close()
         cluster.close()
+
+
+@pytest.mark.parametrize("executor, workers", [("local", 1), ("local", 2), ("dask", 2)])
+def test_meanwhile_runs_once_with_every_batch_handed_out_and_no_row_yet(executor, workers):
+    """`meanwhile` (the caller's work the trials need not wait for) runs once, before the first
+    row comes back, whatever runs the trials; the rows are the same as without it."""
+    if executor == "dask":
+        pytest.importorskip("dask.distributed")
+    runner = TrialRunner(executor, workers, trials=11)
+    calls: list[int] = []
+    try:
+        rows = []
+        for pair in runner.run_jobs(_jobs(), meanwhile=lambda: calls.append(len(rows))):
+            rows.append(pair)
+        assert calls == [0]
+        assert _by_job(rows) == _by_job(runner.run_jobs(_jobs()))
+    finally:
+        runner.close()
