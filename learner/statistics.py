@@ -19,7 +19,7 @@ def paired_test(policy: np.ndarray, baseline: np.ndarray) -> dict:
 
 
 def prepare() -> None:
-    """Import what the tests need, ahead (`TrialRunner.run_jobs`' meanwhile)."""
+    """Import scipy's statistical tests ahead of the first summary (`TrialRunner.run_jobs`' meanwhile)."""
     from scipy import stats  # noqa: F401
 
 

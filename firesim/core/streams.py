@@ -1,12 +1,14 @@
 """Many episodes' random draws in one compiled call: each episode's own numpy Generator, drawn
-through its bit generator's `next_double` (numpy's ctypes interface), the function numpy's
-own `Generator.random` and `Generator.poisson` call, number for number.
+through its bit generator's `next_double` and `next_uint32` (numpy's ctypes interface), the
+functions numpy's own `Generator.random`, `Generator.poisson` and `Generator.integers` call,
+number for number.
 
 A tick draws from every episode's fire stream (a number per cell) and aftershock stream (a
-Poisson count): a call each into numpy per episode cost more than the draws once a batch
-holds hundreds of futures (the rollout planner's). `Streams` reads each generator's state
-address and `next_double` once; the compiled loops then call it directly. The generators
-stay the episode's: what is drawn here is drawn from them, as through their methods.
+Poisson count, then each strike's building and cell): a call each into numpy per episode cost
+more than the draws once a batch holds hundreds of futures (the rollout planner's). `Streams`
+reads each generator's state address and functions once; the compiled loops then call them
+directly. The generators stay the episode's: what is drawn here is drawn from them, as
+through their methods.
 """
 
 from __future__ import annotations
