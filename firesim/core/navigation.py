@@ -72,8 +72,9 @@ class NavigationFields:
         """Compute the fields of these buildings not known yet; returns those it computed."""
         self.wait()
         jobs, missing, starts = self._jobs(np.asarray(buildings, dtype=np.int64), _CELLS_PER_THREAD, threads.THREADS)
-        threads.run_all(fill_fields, jobs)
-        self.field_start[missing] = starts
+        if jobs:  # most calls ask for fields known already
+            threads.run_all(fill_fields, jobs)
+            self.field_start[missing] = starts
         return missing
 
     def wait(self) -> None:
