@@ -123,22 +123,27 @@ class Simulation:
         return pricer.market_of(self.layout, 0)
 
     @property
+    def _market_decided(self) -> bool:
+        """Whether the last targets were the market's decision (not the expert's, nor given from outside)."""
+        return isinstance(self.controller, MarketController) and self.state.tick > 0 and not self.outside
+
+    @property
     def market(self) -> TaskMarket | None:
         """What the market's last decision was made on (None for the expert and outside targets)."""
-        if not isinstance(self.controller, MarketController) or self.state.tick == 0 or self.outside:
+        if not self._market_decided:
             return None
         return self.controller.market_of(self.layout, 0)
 
     @property
     def market_tasks(self) -> np.ndarray | None:
         """The tasks of `market`, without pricing the rest of it again (recordings ask every tick)."""
-        if not isinstance(self.controller, MarketController) or self.state.tick == 0 or self.outside:
+        if not self._market_decided:
             return None
         return self.controller.tasks_of(self.layout, 0)
 
     @property
     def bias(self) -> np.ndarray | None:
-        if not isinstance(self.controller, MarketController) or self.state.tick == 0 or self.outside:
+        if not self._market_decided:
             return None
         return self.controller.bias_of(self.layout, 0)
 
