@@ -9,6 +9,9 @@ velocities and positions of all bodies pass through pymunk's batch arrays in one
 
 from __future__ import annotations
 
+import atexit
+import weakref
+
 import numpy as np
 import pymunk
 from pymunk import batch
@@ -54,6 +57,7 @@ class ResponderPhysics:
             self.bodies.append(body)
         self._channel = _BatchChannel(self.space, self.bodies)
         self.addresses = _addresses(self.space, self.bodies)
+        _alive.add(self)
 
     def positions(self) -> np.ndarray:
         return self._channel.positions().copy()
@@ -71,7 +75,18 @@ class ResponderPhysics:
         clone.bodies = list(clone.space.bodies)
         clone._channel = _BatchChannel(clone.space, clone.bodies)
         clone.addresses = _addresses(clone.space, clone.bodies)
+        _alive.add(clone)
         return clone
+
+    def detach(self) -> None:
+        """Take every shape and body out of the space, its own static body too (which pymunk
+        adds to the space without listing it), at exit: see `_before_teardown`."""
+        from pymunk._chipmunk_cffi import lib
+
+        space = self.space
+        space.remove(*space.shapes, *space.bodies)
+        if lib.cpSpaceContainsBody(space._space, space.static_body._body):
+            lib.cpSpaceRemoveBody(space._space, space.static_body._body)
 
     def step(self, velocities: np.ndarray, dt: float) -> np.ndarray:
         """Set every body's velocity, advance dt, and return the (n, 2) positions (a view, valid
@@ -164,6 +179,20 @@ class Handles:
 # The addresses of a batch's spaces, kept for the last few batches asked (a state's bodies stay
 # the same tuple from tick to tick).
 handles: Recent[tuple[ResponderPhysics, ...], Handles] = Recent(Handles, 4)
+
+_alive: weakref.WeakSet[ResponderPhysics] = weakref.WeakSet()
+
+
+@atexit.register
+def _before_teardown() -> None:
+    """Empty the spaces still alive when the program ends. pymunk frees a space by listing its
+    shapes and bodies through Python callbacks; a space still held by a module (here `handles`,
+    or a script's globals) is freed after the interpreter has restored its builtins, when those
+    callbacks no longer run, and the shapes then free themselves from a freed space: a segfault
+    at exit. Emptied first, a space has nothing to list."""
+    handles.clear()
+    for physics in list(_alive):
+        physics.detach()
 
 
 def _batched(ffi, lib, fields: batch.BodyFields, capacity: int):

@@ -1,4 +1,5 @@
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -121,3 +122,70 @@ def test_a_ticks_events_and_the_markets_tasks_are_their_definitions():
                 seen[name] += value.size
             np.testing.assert_array_equal(sim.market_tasks, sim.market.tasks)
     assert all(seen.values()), f"some kind of event never happened: {seen}"
+
+
+def _space_contents(space):
+    """(shapes, bodies) chipmunk itself holds in a space, its own static body included."""
+    from pymunk._chipmunk_cffi import ffi, lib
+
+    counts = {"shapes": 0, "bodies": 0}
+
+    @ffi.callback("void(cpShape *, void *)")
+    def shape(_shape, _data):
+        counts["shapes"] += 1
+
+    @ffi.callback("void(cpBody *, void *)")
+    def body(_body, _data):
+        counts["bodies"] += 1
+
+    lib.cpSpaceEachShape(space._space, shape, ffi.NULL)
+    lib.cpSpaceEachBody(space._space, body, ffi.NULL)
+    static = lib.cpSpaceContainsBody(space._space, space.static_body._body)
+    return counts["shapes"], counts["bodies"] + int(static)
+
+
+def test_every_space_is_known_and_can_be_emptied_for_the_end_of_the_program():
+    import copy
+
+    from firesim.core import physics
+
+    sim = make_simulation(3, SimConfig())
+    for _ in range(5):
+        sim.step()
+    branch = copy.deepcopy(sim.state)  # a planner's copy has a space of its own
+    assert set(sim.state.bodies + branch.bodies) <= set(physics._alive)
+    space = branch.bodies[0].space
+    assert _space_contents(space)[0] > 0 and _space_contents(space)[1] > 1
+    branch.bodies[0].detach()
+    assert _space_contents(space) == (0, 0)
+
+
+def test_a_script_holding_episodes_at_its_end_exits_cleanly(tmp_path):
+    """A space still held when the program ends (by the addresses' cache or a script's globals)
+    may be freed after the interpreter restored its builtins, when pymunk's listing callbacks no
+    longer run: it must hold nothing by then (a segfault at exit otherwise, seen on first runs)."""
+    import os
+    import subprocess
+    import sys
+
+    script = tmp_path / "held.py"
+    script.write_text(
+        "import atexit\n"
+        "import gc\n"
+        "def check():  # registered before firesim is imported, so it runs after firesim's exit handler\n"
+        "    import pymunk\n"
+        "    from tests.firesim.test_simulation import _space_contents\n"
+        "    spaces = [o for o in gc.get_objects() if isinstance(o, pymunk.Space)]\n"
+        "    print('left', sorted({_space_contents(s) for s in spaces}), len(spaces))\n"
+        "atexit.register(check)\n"
+        "import copy\n"
+        "from firesim.control.episode import SimConfig, make_simulation\n"
+        "sim = make_simulation(3, SimConfig())\n"
+        "for _ in range(20):\n    sim.step()\n"
+        "branch = copy.deepcopy(sim.state)\n")
+    root = str(Path(__file__).parents[2])
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300,
+                          env={**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])})
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "def_extern" not in done.stderr
+    assert done.stdout.split()[:3] == ["left", "[(0,", "0)]"], done.stdout
