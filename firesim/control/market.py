@@ -21,6 +21,7 @@ from firesim.core import environment
 from firesim.core.environment import Arrays, BatchState, Layout
 from firesim.core.features import FEATURE_NAMES, TaskFeatures, features_into
 from firesim.core.navigation import travel_row
+from firesim.core.tick_context import DecisionContext, TickContext, make_decision_context
 from firesim.world.grid import cell_of
 from learner import LinearPolicy
 from market import UNASSIGNED
@@ -109,15 +110,19 @@ class MarketController:
         give, without the Python between them. None where that cannot be: a policy asked for its
         bias per decision, a large world's fields computed as asked, spaces stepped through pymunk."""
         terms = self.terms
-        if not terms.compiled or not layout.all_eager or layout.tick_context(state) is None:
+        context = layout.tick_context(state) if terms.compiled and layout.all_eager else None
+        if context is None:
             return None
         buffers = self.pricing_for(layout)
+        if buffers.decision_of is not context:
+            buffers.decision = make_decision_context(context, (
+                buffers.static, buffers.cached_count, buffers.tasks, buffers.n_tasks, buffers.travel, buffers.features,
+                terms.weights, buffers.bias, layout.config.fire_reward, terms.spacing))
+            buffers.decision_of = context
         targets = np.empty(state.targets.shape, dtype=np.int64)
         heading = np.empty(state.targets.shape, dtype=np.bool_)
-        market = (state.health, state.burning, state.asked, buffers.static, buffers.cached_count, buffers.tasks,
-                  buffers.n_tasks, buffers.travel, buffers.features, terms.weights, buffers.bias,
-                  layout.config.fire_reward, terms.spacing)
-        return environment.step_compiled(layout, state, _decide_and_tick, (market,), targets, heading)
+        return environment.step_compiled(layout, state, _decide_and_tick, ((state.health, state.burning, state.asked),),
+                                         targets, heading, buffers.decision)
 
     def _wait_apart(self, layout: Layout, state: BatchState, episodes: np.ndarray, buffers: Pricing,
                     targets: np.ndarray) -> None:
@@ -182,6 +187,8 @@ class Pricing:
         self.travel = np.zeros(n_agents * total)
         self.features = np.zeros((total, len(FEATURE_NAMES)))
         self.bias = np.zeros(total)
+        self.decision: DecisionContext | None = None  # these buffers with the tick context they were made for
+        self.decision_of: TickContext | None = None
 
     def task_slice(self, layout: Layout, episode: int) -> slice:
         b0 = int(layout.episode_b_start[episode])
@@ -299,12 +306,14 @@ def _space_idle(arrays: Arrays, world_of, episode_b_start, episodes, n_tasks, ta
 
 
 @njit(cache=True, nogil=True)
-def _decide_and_tick(market, context, changing):  # pragma: no cover - compiled
+def _decide_and_tick(now, decision, changing):  # pragma: no cover - compiled
     """`MarketController.decide` of a job's episodes (a linear policy's market: `price_batch`,
     `_allocate`, `_space_idle`) into its targets and heading, then their tick
-    (`environment._tick_job`). The positions are the state's until the tick moves them."""
-    health, burning, asked, static, cached_count, tasks, n_tasks, travel, features, weights, bias, fire_reward, \
-        spacing = market
+    (`environment._tick_job`, whose count of aftershocks struck it returns). The positions are
+    the state's until the tick moves them."""
+    health, burning, asked = now
+    static, cached_count, tasks, n_tasks, travel, features, weights, bias, fire_reward, spacing = decision.kept
+    context = decision.tick
     arrays, world_of, episode_b_start, episodes, positions, speed, targets, heading = \
         environment.decision_inputs(context, changing)
     decided = np.empty((episodes.size, targets.shape[1]), dtype=np.int64)
@@ -319,4 +328,4 @@ def _decide_and_tick(market, context, changing):  # pragma: no cover - compiled
         for a in range(decided.shape[1]):
             targets[episodes[i], a] = decided[i, a]
             heading[episodes[i], a] = decided[i, a] != UNASSIGNED
-    environment._tick_job(context, changing)
+    return environment._tick_job(context, changing)

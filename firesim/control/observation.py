@@ -134,15 +134,16 @@ class Observer:
 def _tick_and_observe(observing, context, changing):  # pragma: no cover - compiled
     """The tick of a job's episodes (`environment._tick_job`, its aftershocks struck), then their
     pricing by the default market and their observations (`_observe`, episode e into row e) of
-    the state it made."""
+    the state it made; returns the tick's count of aftershocks struck."""
     asked, static, cached_count, tasks, n_tasks, travel, features, column_high, out, masks = observing
-    environment._tick_job(context, changing)
+    strikes = environment._tick_job(context, changing)
     arrays, world_of, episode_b_start, episodes, positions, speed, _, _ = environment.decision_inputs(context, changing)
     health, burning = changing[10], changing[11]  # the tick's outputs (`environment.tick_jobs`)
     price_batch(arrays, world_of, episode_b_start, episodes, health, burning, asked, positions, speed, static,
                 cached_count, tasks, n_tasks, travel, features)
     _observe(arrays, world_of, episode_b_start, episodes, episodes, health, burning, asked, positions, speed, tasks,
              n_tasks, features, travel, column_high, out, masks)
+    return strikes
 
 
 @njit(cache=True, nogil=True)

@@ -432,15 +432,17 @@ def step(layout: Layout, state: BatchState, targets: np.ndarray) -> BatchState:
 
 
 def step_compiled(layout: Layout, state: BatchState, kernel, leading: tuple, targets: np.ndarray,
-                  heading: np.ndarray) -> BatchState:
+                  heading: np.ndarray, context: TickContext | None = None) -> BatchState:
     """The tick compiled: kernel(*leading, *job) for each part of the episodes, on the cores
     (`threads`), where a job is `_tick_job`'s arguments (`tick_jobs`). The kernel is `_tick_job`
-    or a compiled caller of it that fills `targets` and `heading` first (the market's decision)."""
-    jobs, outputs = tick_jobs(layout, state, targets, heading)
-    threads.run_all(kernel, [(*leading, *job) for job in jobs])
-    if not layout.poisson_compiled:
-        outputs.counts[:] = streams.poisson_counts(state.aftershock_rngs, layout.aftershock_lambda)
-    return next_state(layout, state, targets, outputs)
+    or a compiled caller of it that fills `targets` and `heading` first (the market's decision)
+    and returns `_tick_job`'s count. `context`: the layout's `tick_context(state)`, if at hand."""
+    jobs, outputs = tick_jobs(layout, state, targets, heading, leading, context)
+    strikes = threads.run_all(kernel, jobs)
+    if layout.poisson_compiled:
+        return next_state(layout, state, targets, outputs, any(strikes), False)
+    outputs.counts[:] = streams.poisson_counts(state.aftershock_rngs, layout.aftershock_lambda)
+    return next_state(layout, state, targets, outputs, False, True)
 
 
 class TickOutputs(NamedTuple):
@@ -459,11 +461,12 @@ class TickOutputs(NamedTuple):
     struck: np.ndarray
 
 
-def tick_jobs(layout: Layout, state: BatchState, targets: np.ndarray,
-              heading: np.ndarray) -> tuple[list[tuple], TickOutputs]:
-    """The arguments of `_tick_job` for each part of the episodes (`Layout.episode_parts`), and
-    the arrays it writes. `targets` and `heading` are read when the tick runs, so a compiled
-    caller may fill them first (the market's `_decide_and_tick`).
+def tick_jobs(layout: Layout, state: BatchState, targets: np.ndarray, heading: np.ndarray, leading: tuple = (),
+              context: TickContext | None = None) -> tuple[list[tuple], TickOutputs]:
+    """The arguments of `_tick_job` for each part of the episodes (`Layout.episode_parts`),
+    after `leading` (a caller's own), and the arrays it writes. `targets` and `heading` are
+    read when the tick runs, so a compiled caller may fill them first (the market's
+    `_decide_and_tick`).
 
     A job is the layout's `tick_context` (what stays the same from tick to tick, typed by numba
     as one object) and a plain tuple of what the tick reads and writes (numba types a tuple's
@@ -475,8 +478,9 @@ def tick_jobs(layout: Layout, state: BatchState, targets: np.ndarray,
                           resting, np.zeros(layout.n_episodes, dtype=np.int64), np.zeros(n_buildings, dtype=np.bool_))
     changing = (positions, targets, heading, resting, state.fuel, state.intensity, outputs.working, outputs.fuel,
                 outputs.intensity, outputs.health, outputs.burning, outputs.counts, outputs.struck)
-    context = layout.tick_context(state)
-    return [(context, (part, *changing)) for part in layout.episode_parts], outputs
+    if context is None:
+        context = layout.tick_context(state)
+    return [(*leading, context, (part, *changing)) for part in layout.episode_parts], outputs
 
 
 @njit(cache=True, nogil=True)
@@ -490,7 +494,8 @@ def decision_inputs(context, changing):  # pragma: no cover - compiled
 
 @njit(cache=True, nogil=True)
 def _tick_job(context, changing):  # pragma: no cover - compiled
-    """`_tick` on a job of `tick_jobs`."""
+    """`_tick` on a job of `tick_jobs`; returns how many aftershocks it struck (none: `struck`
+    is untouched, and Python need not look at it)."""
     (world_of, episode_c_start, episode_b_start, speed, substeps, sub_dt, spaces, bodies, position_at, velocity_at,
      space_step, suppression, constants, fire_next, fire_states, after_next, after_states, draw_counts,
      limit, after_next32) = context.statics
@@ -502,12 +507,15 @@ def _tick_job(context, changing):  # pragma: no cover - compiled
           sub_dt, spaces, bodies, position_at, velocity_at, space_step, episode_c_start, episode_b_start, episodes,
           fuel, intensity, draws, working, suppression, constants, new_fuel, new_intensity, health, burning,
           fire_next, fire_states, after_next, after_states, draw_counts, limit, counts)
+    strikes = 0
     if draw_counts:
         for e in episodes:
             if counts[e]:
                 _strike(context.arrays, world_of, episode_c_start, episode_b_start, e, counts[e], after_next32[e],
                         after_next[e], after_states[e], constants[4], new_fuel, new_intensity, burning, struck)
+                strikes += counts[e]
                 counts[e] = 0  # struck here
+    return strikes
 
 
 @njit(cache=True, nogil=True)
@@ -535,16 +543,19 @@ def _strike(arrays, world_of, episode_c_start, episode_b_start, e, count, next_u
             struck[b0 + buildings[k]] = True
 
 
-def next_state(layout: Layout, state: BatchState, targets: np.ndarray, outputs: TickOutputs) -> BatchState:
-    """The state after the tick that wrote `outputs`: its aftershocks struck, the rest carried on."""
+def next_state(layout: Layout, state: BatchState, targets: np.ndarray, outputs: TickOutputs, struck_in_tick: bool,
+               counted: bool) -> BatchState:
+    """The state after the tick that wrote `outputs`: its aftershocks struck, the rest carried
+    on. `struck_in_tick`: whether the tick struck any itself (marked in `outputs.struck`);
+    `counted`: whether it left counts for Python to strike (`outputs.counts`)."""
     struck = (_NONE,) * layout.n_episodes
     counts = outputs.counts
-    if np.count_nonzero(outputs.struck):  # struck inside the tick
+    if struck_in_tick:
         hit = list(struck)
         for e in np.unique(np.searchsorted(layout.episode_b_start, np.flatnonzero(outputs.struck), side="right") - 1):
             hit[e] = np.flatnonzero(outputs.struck[layout.buildings(e)])
         struck = tuple(hit)
-    if np.count_nonzero(counts):  # left to strike here (a tenth of the time of counts.any() on a small array)
+    if counted and np.count_nonzero(counts):  # (a tenth of the time of counts.any() on a small array)
         hit = list(struck)
         for e in np.flatnonzero(counts):
             hit[e] = _aftershocks(layout, e, int(counts[e]), state.aftershock_rngs[e], outputs.fuel,
@@ -575,7 +586,7 @@ def _step_through_pymunk(layout: Layout, state: BatchState, targets: np.ndarray,
           state.intensity, draws, targets, outputs.working, config.fire.suppression, layout.fire_constants,
           outputs.fuel, outputs.intensity, outputs.health, outputs.burning)
     outputs.counts[:] = streams.poisson_counts(state.aftershock_rngs, layout.aftershock_lambda)
-    return next_state(layout, state, targets, outputs)
+    return next_state(layout, state, targets, outputs, False, True)
 
 
 def _move_through_pymunk(layout: Layout, arrays: Arrays, bodies: tuple[ResponderPhysics, ...], positions: np.ndarray,

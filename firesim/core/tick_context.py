@@ -48,3 +48,41 @@ def _new_context_typed(arrays, statics):  # pragma: no cover - typed by numba
 def make_tick_context(arrays, statics) -> TickContext:  # pragma: no cover - compiled
     """The context of these static arrays and settings (the same objects, not copies)."""
     return _new_context(arrays, statics)
+
+
+@structref.register
+class DecisionContextType(types.StructRef):
+    def preprocess_fields(self, fields):
+        return tuple((name, types.unliteral(typ)) for name, typ in fields)
+
+
+class DecisionContext(structref.StructRefProxy):
+    """A tick context and what a compiled decision made inside the tick keeps from tick to tick
+    (the market's pricing buffers and terms): typed as one object, where the buffers as items
+    of a tuple cost the dispatch as much again."""
+
+
+structref.define_boxing(DecisionContextType, DecisionContext)
+
+
+def _new_decision_context(tick, kept):  # pragma: no cover - replaced by its overload in compiled code
+    raise NotImplementedError
+
+
+@overload(_new_decision_context)
+def _new_decision_context_typed(tick, kept):  # pragma: no cover - typed by numba
+    context_type = DecisionContextType([("tick", tick), ("kept", kept)])
+
+    def build(tick, kept):
+        context = structref.new(context_type)
+        context.tick = tick
+        context.kept = kept
+        return context
+
+    return build
+
+
+@njit(cache=True)
+def make_decision_context(tick, kept) -> DecisionContext:  # pragma: no cover - compiled
+    """`tick` (a `TickContext`) with `kept` (a tuple), the same objects, not copies."""
+    return _new_decision_context(tick, kept)
