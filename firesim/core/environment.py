@@ -198,6 +198,7 @@ class Layout:
         if any(m.config is not self.config and m.config != self.config for m in self.models):
             raise ValueError("every world of a batch must be built with the same settings")
         self.world_of = np.arange(len(self.models)) if world_of is None else np.asarray(world_of, dtype=np.int64)
+        self.n_episodes = len(self.world_of)
         # A batch of one world (one episode, a paired trial, a vector env on one town) uses its
         # world's fields in place; a batch of several keeps them end to end in one array.
         self._shares_fields = len(self.models) == 1
@@ -219,10 +220,6 @@ class Layout:
         self.poisson_compiled = streams.compiled_poisson(self.aftershock_lambda)  # counted inside the tick
         self._context_key: tuple | None = None
         self._context: TickContext | None = None
-
-    @property
-    def n_episodes(self) -> int:
-        return len(self.world_of)
 
     def __getstate__(self) -> dict:
         """A copied or pickled layout makes its own tick context (compiled objects do not pickle)."""
@@ -472,12 +469,13 @@ def tick_jobs(layout: Layout, state: BatchState, targets: np.ndarray, heading: n
     as one object) and a plain tuple of what the tick reads and writes (numba types a tuple's
     items in a third of the time of as many arguments)."""
     n_cells, n_buildings = state.fuel.size, state.health.size
-    positions, resting = state.positions.copy(), state.resting.copy()
-    outputs = TickOutputs(np.empty(n_cells), np.empty(n_cells), np.empty(n_buildings),
-                          np.empty(n_buildings, dtype=np.bool_), positions, np.empty(targets.shape, dtype=np.bool_),
-                          resting, np.zeros(layout.n_episodes, dtype=np.int64), np.zeros(n_buildings, dtype=np.bool_))
-    changing = (positions, targets, heading, resting, state.fuel, state.intensity, outputs.working, outputs.fuel,
-                outputs.intensity, outputs.health, outputs.burning, outputs.counts, outputs.struck)
+    fuel, intensity, health, burning = (np.empty(n_cells), np.empty(n_cells), np.empty(n_buildings),
+                                        np.empty(n_buildings, dtype=np.bool_))
+    positions, working, resting = state.positions.copy(), np.empty(targets.shape, dtype=np.bool_), state.resting.copy()
+    counts, struck = np.zeros(layout.n_episodes, dtype=np.int64), np.zeros(n_buildings, dtype=np.bool_)
+    outputs = TickOutputs(fuel, intensity, health, burning, positions, working, resting, counts, struck)
+    changing = (positions, targets, heading, resting, state.fuel, state.intensity, working, fuel, intensity, health,
+                burning, counts, struck)
     if context is None:
         context = layout.tick_context(state)
     return [(*leading, context, (part, *changing)) for part in layout.episode_parts], outputs

@@ -51,8 +51,8 @@ class Started:
 
 def run_all(work: Callable[..., Any], jobs: Sequence[tuple]) -> list:
     """work(*job) for every job, in order: the first on the calling thread, the others on the pool's."""
-    if len(jobs) <= 1:
-        return [work(*job) for job in jobs]
+    if len(jobs) <= 1:  # (one job: no frame of a comprehension around it, a tick of one episode pays for it)
+        return [work(*jobs[0])] if jobs else []
     others = [_pool().submit(work, *job) for job in jobs[1:]]
     first = work(*jobs[0])
     return [first] + [future.result() for future in others]
