@@ -8,12 +8,12 @@ import argparse
 import difflib
 import os
 import re
-import signal
 import sys
 import warnings
 from collections.abc import Callable
 from pathlib import Path
 
+from plumbing import interrupts
 from plumbing.inputs import InputError, UndefinedNumber, one_line, short_path, short_repr, short_text
 
 
@@ -148,17 +148,13 @@ def refuse_overwriting_inputs(outputs: dict[str, Path | None], inputs: dict[str,
 # ------------------------------------------------------------------ running a command
 
 
-def _terminate(signum, frame) -> None:
-    raise KeyboardInterrupt  # SIGTERM (a scheduler, a container stop) ends a command as Ctrl-C does
-
-
 def run_command(prog: str, build_parser: Callable[[], argparse.ArgumentParser], argv: list[str] | None,
                 interrupted_hints: dict[str, str] | None = None,
                 options: dict[str, Callable[[argparse.Namespace], str]] | None = None,
                 prelude: Callable[[argparse.Namespace], None] | None = None) -> int:
     """Parse `argv` and call `args.handler(args)` (after `prelude(args)`, if given): an InputError
     prints one line and returns 2, Ctrl-C or SIGTERM returns 130, wherever it arrives (start-up
-    included).
+    included, and where it surfaces as another error: `interrupts.caused_by_interrupt`).
 
     options: for a library's typed error, named "module.Class" so that nothing is imported
     before Ctrl-C is handled, the option it is about (from the parsed arguments), put before
@@ -167,7 +163,7 @@ def run_command(prog: str, build_parser: Callable[[], argparse.ArgumentParser], 
     args = None
     command = prog
     try:
-        signal.signal(signal.SIGTERM, _terminate)
+        interrupts.install()
         args = build_parser().parse_args(argv)
         action = vars(args).get("demos_command") or vars(args).get("rl_command")  # a command's own subcommand
         command = " ".join(x for x in (prog, args.command, action) if x)
@@ -188,32 +184,25 @@ def run_command(prog: str, build_parser: Callable[[], argparse.ArgumentParser], 
         print(f"{command}: error: {short_text(one_line(str(exc)), 400)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        hint = (interrupted_hints or {}).get(command.split(" ")[1] if " " in command else "", "")
-        print(f"\n{command}: interrupted{hint}", file=sys.stderr)
-        return 130
-    except ImportError as exc:
-        if not interrupted_import(exc):
-            raise
-        print(f"\n{command}: interrupted", file=sys.stderr)
-        return 130
+        return _interrupted(command, interrupted_hints)
     except BrokenPipeError:  # `firesim ... | head`: the reader left; not an error of ours
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except OSError as exc:  # what the system refused (a full disk, a read-only folder, a loop, a long name)
+        if interrupts.caused_by_interrupt(exc):
+            return _interrupted(command, interrupted_hints)
         print(f"{command}: error: {one_line(os_error_text(exc))}", file=sys.stderr)
         return 2
+    except Exception as exc:  # an interrupt turned into another error (a C extension's import, numba's dispatch)
+        if not interrupts.caused_by_interrupt(exc):
+            raise
+        return _interrupted(command, interrupted_hints)
 
 
-def interrupted_import(exc: ImportError) -> bool:
-    """Whether a Ctrl-C caused this ImportError: one landing while a C extension initialises its
-    module (scipy's, pybind11's) is turned into "ImportError: initialization failed", the
-    KeyboardInterrupt kept in its context."""
-    seen = exc.__cause__ or exc.__context__
-    while seen is not None:
-        if isinstance(seen, KeyboardInterrupt):
-            return True
-        seen = seen.__cause__ or seen.__context__
-    return False
+def _interrupted(command: str, hints: dict[str, str] | None) -> int:
+    hint = (hints or {}).get(command.split(" ")[1] if " " in command else "", "")
+    print(f"\n{command}: interrupted{hint}", file=sys.stderr)
+    return 130
 
 
 def os_error_text(exc: OSError) -> str:

@@ -5,21 +5,25 @@ from __future__ import annotations
 
 import importlib
 import os
+import signal
 import sys
 
 
-def _quiet_interrupts(unraisable) -> None:
-    """A Ctrl-C that lands inside a callback of compiled code (numba's object cache, while it
-    compiles) cannot be raised there: Python would print it as a traceback. It is dropped
-    quietly instead (pressing again ends the command as usual); anything else is reported."""
+def _redeliver_interrupts(unraisable) -> None:
+    """A Ctrl-C or SIGTERM that lands inside a callback of compiled code (numba's object cache
+    while it compiles, its dispatcher's look at an argument's type) cannot be raised there:
+    Python would print it as a traceback and carry on, and the command would run to its end.
+    It is delivered again instead, to be raised at the next bytecode outside the callback
+    (`plumbing.interrupts`); anything else is reported."""
     if unraisable.exc_type is not None and issubclass(unraisable.exc_type, KeyboardInterrupt):
+        signal.raise_signal(signal.SIGINT)
         return
     sys.__unraisablehook__(unraisable)
 
 
 def launch(prog: str, cli_module: str) -> int:
     """Import `cli_module` and return its `main()`; only the standard library is imported first."""
-    sys.unraisablehook = _quiet_interrupts
+    sys.unraisablehook = _redeliver_interrupts
     # rerun's own log lines (a sink's write failure, in several lines) would break the rule that
     # an error is one line; the commands report those failures themselves. RUST_LOG=warn shows them.
     os.environ.setdefault("RUST_LOG", "off")
@@ -28,10 +32,10 @@ def launch(prog: str, cli_module: str) -> int:
     except KeyboardInterrupt:
         print(f"\n{prog}: interrupted", file=sys.stderr)
         return 130
-    except ImportError as exc:  # a Ctrl-C while a C extension initialised (`commands.interrupted_import`)
-        from plumbing.commands import interrupted_import
+    except ImportError as exc:  # a Ctrl-C while a C extension initialised (`interrupts.caused_by_interrupt`)
+        from plumbing.interrupts import caused_by_interrupt
 
-        if not interrupted_import(exc):
+        if not caused_by_interrupt(exc):
             raise
         print(f"\n{prog}: interrupted", file=sys.stderr)
         return 130

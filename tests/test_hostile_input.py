@@ -256,6 +256,34 @@ def test_sigterm_during_a_recorded_run_leaves_a_recording_that_verifies(tmp_path
     assert sum(1 for _ in RrdReader(str(rrd)).stream()) > 0  # readable to its end
 
 
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
+def test_signals_at_many_moments_of_a_recorded_run_all_end_it_cleanly(tmp_path, signum):
+    """The class of the test above: a signal between any two bytecodes (inside a recorder's
+    tick, inside a callback of compiled code, while the file closes) ends the run with 130, no
+    traceback, and no recording or a whole one; the moments spread over a tick's parts."""
+    from rerun.chunk import RrdReader
+
+    rng = np.random.default_rng(int(signum))
+    # From the first bytes (the world's static parts, compiled code still loading) to ticks
+    # well under way (the tick batches are flushed every 256 ticks).
+    for k, size in enumerate((1_000, 10_000, 50_000, 60_000, 80_000, 120_000)):
+        rrd = tmp_path / f"run{k}.rrd"
+        proc = subprocess.Popen([sys.executable, "-m", "firesim", "run", "--ticks", "100000", "--record", str(rrd)],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        part = rrd.with_name(f".{rrd.name}.part")
+        deadline = time.time() + 60
+        while time.time() < deadline and (not part.exists() or part.stat().st_size < size):
+            time.sleep(0.01)
+        time.sleep(rng.uniform(0.0, 0.03))
+        assert proc.poll() is None  # the run goes on for 100,000 ticks: the signal lands in it
+        proc.send_signal(signum)
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == 130 and "Traceback" not in err, err[-2000:]
+        assert not part.exists()
+        if rrd.exists():
+            assert sum(1 for _ in RrdReader(str(rrd)).stream()) > 0
+
+
 def children_of(pid: int) -> set[int]:
     found = set()
     for entry in Path("/proc").iterdir():
@@ -430,14 +458,15 @@ def test_responders_times_buildings_is_budgeted_with_an_estimate(capsys):
         parallel_env(agents=10_000, buildings=5_000)
 
 
-def test_an_interrupt_lost_inside_compiled_code_is_not_printed_but_other_errors_are(monkeypatch):
-    from plumbing.launch import _quiet_interrupts
+def test_an_interrupt_lost_inside_compiled_code_is_delivered_again_and_other_errors_are_printed(monkeypatch):
+    from plumbing.launch import _redeliver_interrupts
 
-    reported = []
+    reported, raised = [], []
     monkeypatch.setattr(sys, "__unraisablehook__", reported.append)
+    monkeypatch.setattr(signal, "raise_signal", raised.append)
     for kind in (KeyboardInterrupt, ValueError):
-        _quiet_interrupts(type("Unraisable", (), {"exc_type": kind})())
-    assert [u.exc_type for u in reported] == [ValueError]
+        _redeliver_interrupts(type("Unraisable", (), {"exc_type": kind})())
+    assert [u.exc_type for u in reported] == [ValueError] and raised == [signal.SIGINT]
 
 
 # ------------------------------------------------------------------ disks, footprints and folders (round three)

@@ -36,6 +36,7 @@ from firesim.viz.palette import (
     fuel_colour,
 )
 from market import UNASSIGNED
+from plumbing import interrupts
 from plumbing.inputs import InputError, one_line
 from plumbing.recording_file import RecordingFile
 
@@ -154,9 +155,10 @@ class EpisodeRecorder:
         self._log_static(sim)
 
     def log_tick(self, sim: Simulation) -> None:
-        self.episode.gather(sim)
-        if len(self.episode) >= self.batch:
-            self.flush()
+        with interrupts.held():  # a Ctrl-C mid-tick would leave the tick's columns of unequal length
+            self.episode.gather(sim)
+            if len(self.episode) >= self.batch:
+                self.flush()
 
     def flush(self) -> None:
         """Send everything gathered so far (a file's disk checked for room first)."""
@@ -303,23 +305,24 @@ def _changed_rows(rows: np.ndarray, before: np.ndarray | None) -> tuple[np.ndarr
 def close(stream: rr.RecordingStream, *recorders: EpisodeRecorder) -> None:
     """Send what the recorders still hold, then finish the file (or the viewer connection). A
     write that fails (a full disk) is an InputError naming the file, and the part file goes."""
-    file = _WRITING.pop(id(stream), None)
-    try:
-        for recorder in recorders:
-            recorder.flush()
-    except RuntimeError as exc:
-        if file is not None:
-            raise file.abandon(file.error(exc)) from None
-        raise
-    except BaseException:
-        if file is not None:
-            file.abandon()
-        raise
-    if file is None:
-        stream.flush()
-        stream.disconnect()
-    else:
-        file.finish()
+    with interrupts.held():  # a second Ctrl-C lands after the file is whole
+        file = _WRITING.pop(id(stream), None)
+        try:
+            for recorder in recorders:
+                recorder.flush()
+        except RuntimeError as exc:
+            if file is not None:
+                raise file.abandon(file.error(exc)) from None
+            raise
+        except BaseException:
+            if file is not None:
+                file.abandon()
+            raise
+        if file is None:
+            stream.flush()
+            stream.disconnect()
+        else:
+            file.finish()
 
 
 @contextmanager
