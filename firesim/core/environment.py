@@ -27,7 +27,7 @@ from firesim.core import fire as firemodel
 from firesim.core.features import WorldGeometry, world_geometry
 from firesim.core.navigation import NavigationFields, next_waypoint
 from firesim.core.physics import ResponderPhysics, handles, static_pieces
-from firesim.core.tick_context import TickContext, make_tick_context
+from firesim.core.tick_context import DecisionContext, TickContext, make_tick_context
 from firesim.world.grid import DEFAULT_CELL, Grid, cell_of, rasterise
 from firesim.world.town import World, WorldError
 from market import UNASSIGNED
@@ -429,11 +429,12 @@ def step(layout: Layout, state: BatchState, targets: np.ndarray) -> BatchState:
 
 
 def step_compiled(layout: Layout, state: BatchState, kernel, leading: tuple, targets: np.ndarray,
-                  heading: np.ndarray, context: TickContext | None = None) -> BatchState:
+                  heading: np.ndarray, context: TickContext | DecisionContext | None = None) -> BatchState:
     """The tick compiled: kernel(*leading, *job) for each part of the episodes, on the cores
     (`threads`), where a job is `_tick_job`'s arguments (`tick_jobs`). The kernel is `_tick_job`
     or a compiled caller of it that fills `targets` and `heading` first (the market's decision)
-    and returns `_tick_job`'s count. `context`: the layout's `tick_context(state)`, if at hand."""
+    and returns `_tick_job`'s count. `context`: what the job holds in the tick context's place,
+    the layout's `tick_context(state)` by default (the market's `DecisionContext` holds it)."""
     jobs, outputs = tick_jobs(layout, state, targets, heading, leading, context)
     strikes = threads.run_all(kernel, jobs)
     if layout.poisson_compiled:
@@ -459,15 +460,15 @@ class TickOutputs(NamedTuple):
 
 
 def tick_jobs(layout: Layout, state: BatchState, targets: np.ndarray, heading: np.ndarray, leading: tuple = (),
-              context: TickContext | None = None) -> tuple[list[tuple], TickOutputs]:
+              context: TickContext | DecisionContext | None = None) -> tuple[list[tuple], TickOutputs]:
     """The arguments of `_tick_job` for each part of the episodes (`Layout.episode_parts`),
     after `leading` (a caller's own), and the arrays it writes. `targets` and `heading` are
     read when the tick runs, so a compiled caller may fill them first (the market's
     `_decide_and_tick`).
 
     A job is the layout's `tick_context` (what stays the same from tick to tick, typed by numba
-    as one object) and a plain tuple of what the tick reads and writes (numba types a tuple's
-    items in a third of the time of as many arguments)."""
+    as one object; or `context`, which holds it) and a plain tuple of what the tick reads and
+    writes (numba types a tuple's items in a third of the time of as many arguments)."""
     n_cells, n_buildings = state.fuel.size, state.health.size
     fuel, intensity, health, burning = (np.empty(n_cells), np.empty(n_cells), np.empty(n_buildings),
                                         np.empty(n_buildings, dtype=np.bool_))
