@@ -3,22 +3,29 @@ line is still being imported ends cleanly (exit 130, no traceback)."""
 
 from __future__ import annotations
 
+import _thread
 import importlib
 import os
-import signal
 import sys
+import threading
 
 
 def _redeliver_interrupts(unraisable) -> None:
     """A Ctrl-C or SIGTERM that lands inside a callback of compiled code (numba's object cache
     while it compiles, its dispatcher's look at an argument's type) cannot be raised there:
     Python would print it as a traceback and carry on, and the command would run to its end.
-    It is delivered again instead, to be raised at the next bytecode outside the callback
+    It is delivered again instead, a moment later from another thread (raised in this hook it
+    would be lost the same way), to be raised at a bytecode outside the callback
     (`plumbing.interrupts`); anything else is reported."""
     if unraisable.exc_type is not None and issubclass(unraisable.exc_type, KeyboardInterrupt):
-        signal.raise_signal(signal.SIGINT)
+        again = threading.Timer(REDELIVERY_S, _thread.interrupt_main)
+        again.daemon = True
+        again.start()
         return
     sys.__unraisablehook__(unraisable)
+
+
+REDELIVERY_S = 0.005  # long enough for the compiled code to return from its callback
 
 
 def launch(prog: str, cli_module: str) -> int:

@@ -458,15 +458,25 @@ def test_responders_times_buildings_is_budgeted_with_an_estimate(capsys):
         parallel_env(agents=10_000, buildings=5_000)
 
 
-def test_an_interrupt_lost_inside_compiled_code_is_delivered_again_and_other_errors_are_printed(monkeypatch):
+def test_an_interrupt_lost_inside_compiled_code_arrives_again_and_other_errors_are_printed(monkeypatch):
+    from plumbing import interrupts
     from plumbing.launch import _redeliver_interrupts
 
-    reported, raised = [], []
+    reported = []
     monkeypatch.setattr(sys, "__unraisablehook__", reported.append)
-    monkeypatch.setattr(signal, "raise_signal", raised.append)
-    for kind in (KeyboardInterrupt, ValueError):
-        _redeliver_interrupts(type("Unraisable", (), {"exc_type": kind})())
-    assert [u.exc_type for u in reported] == [ValueError] and raised == [signal.SIGINT]
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    interrupts.install()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            _redeliver_interrupts(type("Unraisable", (), {"exc_type": KeyboardInterrupt})())  # returns at once
+            deadline = time.time() + 10
+            while time.time() < deadline:  # the interrupt arrives a moment later, on the main thread
+                pass
+    finally:
+        signal.signal(signal.SIGINT, before[0])
+        signal.signal(signal.SIGTERM, before[1])
+    _redeliver_interrupts(type("Unraisable", (), {"exc_type": ValueError})())
+    assert [u.exc_type for u in reported] == [ValueError]
 
 
 # ------------------------------------------------------------------ disks, footprints and folders (round three)
