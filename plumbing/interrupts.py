@@ -7,12 +7,14 @@ an exception set"; a C extension's import: "ImportError: initialization failed")
 makes a step whole: a signal landing inside it is raised when it ends. `caused_by_interrupt`
 recognises an interrupt that surfaced as another error anyway.
 
-Signals are handled on the main thread only, so `held()` is for code on the main thread.
+Signals are handled on the main thread only, so `held()` holds them there only: on another
+thread it changes nothing (an interrupt must not wait for, or land in, a worker's block).
 """
 
 from __future__ import annotations
 
 import signal
+import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 
@@ -41,6 +43,9 @@ def held() -> Iterator[None]:
     (an error leaving it then becomes the interrupt's context). Without `install` (a library
     use), Ctrl-C is Python's own and is not held."""
     global _depth, _pending
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
     _depth += 1
     try:
         yield

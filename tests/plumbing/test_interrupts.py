@@ -3,6 +3,7 @@ it ends; an interrupt is found down any chain of errors."""
 
 import os
 import signal
+import threading
 
 import numpy as np
 import pytest
@@ -72,3 +73,24 @@ def test_an_interrupt_is_found_at_any_depth_of_causes_and_contexts():
         for outer, inner in zip(chain, chain[1:], strict=False):
             setattr(outer, "__cause__" if rng.integers(2) else "__context__", inner)
         assert interrupts.caused_by_interrupt(chain[0]) == interrupted
+
+
+def test_a_block_held_on_another_thread_does_not_hold_the_main_threads_interrupt(installed):
+    inside, release = threading.Event(), threading.Event()
+
+    def worker():
+        with interrupts.held():
+            inside.set()
+            release.wait(10)
+
+    thread = threading.Thread(target=worker)
+    thread.start()
+    inside.wait(10)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(10**6):
+                pass
+    finally:
+        release.set()
+        thread.join()
