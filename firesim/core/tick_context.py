@@ -14,10 +14,16 @@ from numba.experimental import structref
 from numba.extending import overload
 
 
-@structref.register
-class TickContextType(types.StructRef):
+class _HeldType(types.StructRef):
+    """A StructRef whose fields hold values as they are (literal types widened)."""
+
     def preprocess_fields(self, fields):
         return tuple((name, types.unliteral(typ)) for name, typ in fields)
+
+
+@structref.register
+class TickContextType(_HeldType):
+    pass
 
 
 class TickContext(structref.StructRefProxy):
@@ -51,9 +57,8 @@ def make_tick_context(arrays, statics) -> TickContext:  # pragma: no cover - com
 
 
 @structref.register
-class DecisionContextType(types.StructRef):
-    def preprocess_fields(self, fields):
-        return tuple((name, types.unliteral(typ)) for name, typ in fields)
+class DecisionContextType(_HeldType):
+    pass
 
 
 class DecisionContext(structref.StructRefProxy):
@@ -65,6 +70,8 @@ class DecisionContext(structref.StructRefProxy):
 structref.define_boxing(DecisionContextType, DecisionContext)
 
 
+# Built as `_new_context` is: numba sets a StructRef's fields by their literal names, so each
+# type has its own constructor.
 def _new_decision_context(tick, kept):  # pragma: no cover - replaced by its overload in compiled code
     raise NotImplementedError
 
