@@ -65,6 +65,11 @@ def regroup(pieces: Sequence[tuple[Layout, BatchState, int]]) -> tuple[Layout, B
     carrying on exactly where it was: how a vector env replaces the episodes that ended with
     fresh ones. The batch's tick is the first piece's (ticks are per batch, never read by the
     dynamics). Worlds are shared by identity; the pieces' streams move on with the new batch."""
+    return Layout(*_worlds_of(pieces)), _regrouped_state(pieces)
+
+
+def _worlds_of(pieces: Sequence[tuple[Layout, BatchState, int]]) -> tuple[list[WorldModel], list[int]]:
+    """The distinct worlds the pieces' episodes play, in order of first use, and each episode's world."""
     models: list[WorldModel] = []
     index: dict[int, int] = {}
     for layout, _, e in pieces:
@@ -72,8 +77,7 @@ def regroup(pieces: Sequence[tuple[Layout, BatchState, int]]) -> tuple[Layout, B
         if id(model) not in index:
             index[id(model)] = len(models)
             models.append(model)
-    joined = Layout(models, [index[id(layout.model(e))] for layout, _, e in pieces])
-    return joined, _regrouped_state(pieces)
+    return models, [index[id(layout.model(e))] for layout, _, e in pieces]
 
 
 def _regrouped_state(pieces: Sequence[tuple[Layout, BatchState, int]]) -> BatchState:
@@ -124,8 +128,9 @@ class Growth:
     """Buffers with room to spare behind a layout's per-element arrays, so the next layout's
     worlds are appended after them rather than everything copied again; `used` is how much of
     each buffer the newest layout made from them takes. They never grow: a batch whose fresh
-    worlds no longer fit is rebuilt of its live worlds alone (`replaced`), which frees the room
-    the worlds no episode plays any more took."""
+    worlds no longer fit is rebuilt of its live worlds alone (`replaced`), from the buffers'
+    start, which frees the room the worlds no episode plays any more took and keeps their
+    pages, already faulted in (fresh pages cost a fresh episode ~2.6 ms of its ~13)."""
 
     def __init__(self, arrays: Arrays, room: int = ROOM) -> None:
         self.buffers = {}
@@ -196,9 +201,25 @@ def appendable(first: Layout, second: Layout) -> bool:
     """Whether second's worlds can be appended to first's buffers: both eagerly priced (lazy
     fields grow in place, `Layout.ask`), first the newest layout made from its buffers (an
     older one's would be overwritten), and room left."""
+    return _newest(first, second) and first.growth.fits(second.arrays)
+
+
+def _newest(first: Layout, second: Layout) -> bool:
+    """Both eagerly priced, and first the newest layout made from its buffers."""
     growth = first.growth
-    return (first.all_eager and second.all_eager and growth is not None and growth.extends(first.arrays)
-            and growth.fits(second.arrays))
+    return first.all_eager and second.all_eager and growth is not None and growth.extends(first.arrays)
+
+
+def _rebuilt_in_place(growth: Growth, models: list[WorldModel], world_of: list[int]) -> Layout | None:
+    """A layout of these worlds in the growth's buffers, from their start (every layout made
+    from them before is overwritten), or None where the worlds do not fit."""
+    arrays = environment.batch_arrays(models, into=growth.buffers)
+    if arrays is None:
+        return None
+    growth.used = {name: len(getattr(arrays, name)) for name in _PER_ELEMENT}
+    layout = Layout(models, world_of, arrays=arrays)
+    layout.growth = growth
+    return layout
 
 
 def replaced(layout: Layout, state: BatchState, slots: np.ndarray, fresh_layout: Layout,
@@ -206,9 +227,10 @@ def replaced(layout: Layout, state: BatchState, slots: np.ndarray, fresh_layout:
     """The batch with the episodes in `slots` replaced by fresh_layout's (in order), the others
     carrying on: `regroup`, but the fresh worlds appended to the batch's buffers (`with_room`).
     Worlds no episode plays any more stay until the buffers are full; then the batch is rebuilt
-    of the live ones alone, with room again. A fresh episode of a world the batch holds already
-    plays it there. A batch of lazily priced worlds is rebuilt each time (its fields grow in
-    place)."""
+    of the live ones alone in the same buffers, which invalidates every layout made from them
+    before (a vector env keeps only its newest). A fresh episode of a world the batch holds
+    already plays it there. A batch of lazily priced worlds is rebuilt each time (its fields
+    grow in place)."""
     n = layout.n_episodes
     if fresh_layout.n_episodes != len(slots):
         raise ValueError(f"{len(slots)} slots to replace, but {fresh_layout.n_episodes} fresh episodes")
@@ -223,8 +245,11 @@ def replaced(layout: Layout, state: BatchState, slots: np.ndarray, fresh_layout:
         same.growth = layout.growth
         return same, _regrouped_state(pieces)
     if not appendable(layout, fresh_layout):
-        rebuilt, rebuilt_state = regroup(pieces)
-        return with_room(rebuilt), rebuilt_state
+        models, world_of = _worlds_of(pieces)
+        rebuilt = _rebuilt_in_place(layout.growth, models, world_of) if _newest(layout, fresh_layout) else None
+        if rebuilt is None:
+            rebuilt = with_room(Layout(models, world_of))
+        return rebuilt, _regrouped_state(pieces)
     world_of = layout.world_of.copy()
     world_of[slots] = len(layout.models) + fresh_layout.world_of
     return joined(layout, fresh_layout, world_of), _regrouped_state(pieces)

@@ -29,7 +29,7 @@ from firesim.core.navigation import NavigationFields, next_waypoint
 from firesim.core.physics import ResponderPhysics, handles, static_pieces
 from firesim.core.tick_context import DecisionContext, TickContext, make_tick_context
 from firesim.world.grid import DEFAULT_CELL, Grid, cell_of, rasterise
-from firesim.world.town import World, WorldError
+from firesim.world.town import World, WorldError, measure
 from market import UNASSIGNED
 
 
@@ -71,6 +71,7 @@ class WorldModel:
 
     def __init__(self, world: World, config: SimConfig) -> None:
         self.world, self.config = world, config
+        measure(world.buildings)  # their areas, centroids and radii at once
         self.grid: Grid = rasterise(world, config.cell, config.agent_radius, config.reach)
         centroids = np.array([b.centroid for b in world.buildings])
         radii = np.array([b.radius for b in world.buildings])
@@ -202,10 +203,7 @@ class Layout:
         # A batch of one world (one episode, a paired trial, a vector env on one town) uses its
         # world's fields in place; a batch of several keeps them end to end in one array.
         self._shares_fields = len(self.models) == 1
-        if arrays is None:
-            field_parts = [m.navigation.fields[: m.navigation.known * m.grid.n_cells] for m in self.models]
-            arrays = _batch_arrays(self.models, field_parts, self._shares_fields)
-        self.arrays = arrays
+        self.arrays = batch_arrays(self.models) if arrays is None else arrays
         self.growth = None  # the buffers `batch.replaced` appends to, when it made this layout
         self._fields_used = self.arrays.fields.size
         # Each episode's rows in the per-building and per-cell state: its world's buildings and cells.
@@ -289,50 +287,73 @@ class Layout:
         asked[new] = True
 
 
-def _batch_arrays(models: list[WorldModel], field_parts: list[np.ndarray], shares_fields: bool) -> Arrays:
-    """The static arrays of a batch's worlds, end to end."""
+def batch_arrays(models: list[WorldModel], into: dict[str, np.ndarray] | None = None) -> Arrays | None:
+    """The static arrays of a batch's worlds, end to end. With `into` (buffers by name, as
+    `batch.Growth` keeps them), the arrays of each world's elements are written into the first
+    elements of those buffers (their pages already touched: fresh memory is slow to fault in),
+    or None where they do not fit. A batch of one world uses its world's fields in place."""
+    field_parts = [m.navigation.fields[: m.navigation.known * m.grid.n_cells] for m in models]
+    elements = _element_parts(models, field_parts)
+    if into is not None and any(sum(len(p) for p in parts) > len(into[name]) for name, parts in elements.items()):
+        return None
+    joined = {name: _joined(parts, None if into is None else into[name]) for name, parts in elements.items()}
+    for name in _INDEX_ARRAYS:
+        joined[name] = joined[name].astype(np.int64, copy=False)
+    if len(models) == 1 and into is None:
+        joined["fields"] = models[0].navigation.fields
     sizes = [m.world.n_buildings for m in models]
-    b_start = _starts(sizes)
     cells = [m.fire_grid.n_cells for m in models]
-    grids = [m.grid.n_cells for m in models]
     kernels = [m.fire_grid.kernel for m in models]
-    field_offset = _starts([p.size for p in field_parts])[:-1]
-    field_start = _joined([np.where(m.navigation.field_start >= 0, m.navigation.field_start + offset, -1)
-                           for m, offset in zip(models, field_offset, strict=True)])
     navs = [m.navigation for m in models]
     return Arrays(
-        b_start=b_start, c_start=_starts(cells), g_start=_starts(grids),
+        b_start=_starts(sizes), c_start=_starts(cells), g_start=_starts([m.grid.n_cells for m in models]),
         k_start=_starts([n + 1 for n in cells])[:-1],
         geo_start=_starts([n + 1 for n in sizes])[:-1],
         cols=np.array([m.grid.shape[1] for m in models], dtype=np.int64),
         cell=np.array([m.grid.cell for m in models], dtype=np.float64),
         eager=np.array([nav.eager for nav in navs], dtype=np.bool_),
-        relative_size=_joined([m.geometry.relative_size for m in models]),
-        first_cell=_joined([m.fire_grid.first_cell for m in models]).astype(np.int64, copy=False),
-        cell_count=_joined([m.fire_grid.cell_count for m in models]).astype(np.int64, copy=False),
-        centroid=_joined([nav.centroids for nav in navs]).reshape(-1, 2),
-        radius=_joined([nav.radii for nav in navs]),
-        field_start=field_start.astype(np.int64, copy=False),
-        building_of_cell=_joined([m.fire_grid.building_of_cell for m in models]).astype(np.int64, copy=False),
-        k_indptr=_joined([k.indptr for k in kernels]).astype(np.int64, copy=False),
-        k_indices=_joined([k.indices for k in kernels]).astype(np.int64, copy=False),
-        k_weights=_joined([k.data for k in kernels]),
         k_data_start=_starts([k.nnz for k in kernels])[:-1],
-        moves=_joined([nav.moves for nav in navs]),
-        neighbour=_joined([nav.neighbour for nav in navs]).astype(np.int64, copy=False),
-        nearest_passable=_joined([nav.nearest_passable for nav in navs]).astype(np.int64, copy=False),
-        centres=_joined([nav.centres for nav in navs]),
         step_length=np.stack([nav.step_length for nav in navs]),
-        near_ptr=_joined([m.geometry.near.indptr for m in models]),
-        near=_joined([m.geometry.near.indices for m in models]),
-        gap=_joined([m.geometry.near.values for m in models]),
         near_start=_starts([m.geometry.near.indices.size for m in models])[:-1],
-        around_ptr=_joined([m.geometry.around.indptr for m in models]),
-        around=_joined([m.geometry.around.indices for m in models]),
-        blur=_joined([m.geometry.around.values for m in models]),
         around_start=_starts([m.geometry.around.indices.size for m in models])[:-1],
-        fields=(models[0].navigation.fields if shares_fields else _joined(field_parts)),
+        **joined,
     )
+
+
+# Arrays per element kept as int64, whatever integer type their worlds' parts come in.
+_INDEX_ARRAYS = ("first_cell", "cell_count", "field_start", "building_of_cell", "k_indptr", "k_indices", "neighbour",
+                 "nearest_passable")
+
+
+def _element_parts(models: list[WorldModel], field_parts: list[np.ndarray]) -> dict[str, list[np.ndarray]]:
+    """Each world's part of every array per element (building, cell, grid cell, kernel entry...)."""
+    field_offset = _starts([p.size for p in field_parts])[:-1]
+    navs = [m.navigation for m in models]
+    kernels = [m.fire_grid.kernel for m in models]
+    return {
+        "relative_size": [m.geometry.relative_size for m in models],
+        "first_cell": [m.fire_grid.first_cell for m in models],
+        "cell_count": [m.fire_grid.cell_count for m in models],
+        "centroid": [nav.centroids.reshape(-1, 2) for nav in navs],
+        "radius": [nav.radii for nav in navs],
+        "field_start": [np.where(nav.field_start >= 0, nav.field_start + offset, -1)
+                        for nav, offset in zip(navs, field_offset, strict=True)],
+        "building_of_cell": [m.fire_grid.building_of_cell for m in models],
+        "k_indptr": [k.indptr for k in kernels],
+        "k_indices": [k.indices for k in kernels],
+        "k_weights": [k.data for k in kernels],
+        "moves": [nav.moves for nav in navs],
+        "neighbour": [nav.neighbour for nav in navs],
+        "nearest_passable": [nav.nearest_passable for nav in navs],
+        "centres": [nav.centres for nav in navs],
+        "near_ptr": [m.geometry.near.indptr for m in models],
+        "near": [m.geometry.near.indices for m in models],
+        "gap": [m.geometry.near.values for m in models],
+        "around_ptr": [m.geometry.around.indptr for m in models],
+        "around": [m.geometry.around.indices for m in models],
+        "blur": [m.geometry.around.values for m in models],
+        "fields": field_parts,
+    }
 
 
 @dataclass(frozen=True)
@@ -719,9 +740,12 @@ def _buildings_of(layout: Layout, fuel: np.ndarray, intensity: np.ndarray) -> tu
     return health, burning
 
 
-def _joined(parts) -> np.ndarray:
-    """np.concatenate, without the copy when there is one part (a batch of one world)."""
+def _joined(parts, into: np.ndarray | None = None) -> np.ndarray:
+    """np.concatenate, without the copy when there is one part (a batch of one world); or into
+    the first elements of `into` (cast to its type), which must have room."""
     parts = list(parts)
+    if into is not None:
+        return np.concatenate(parts, out=into[: sum(len(p) for p in parts)])
     return np.ascontiguousarray(parts[0]) if len(parts) == 1 else np.concatenate(parts)
 
 

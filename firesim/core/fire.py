@@ -98,23 +98,34 @@ def build_fire_grid(grid: Grid, params: FireParams) -> FireGrid:
 def _kernel_pairs(cell_index, local, cols, centres, radius, d_row, d_col):  # pragma: no cover - compiled
     """The heat kernel's pattern in CSR: for each burnable cell, the other burnable cells whose
     centres lie within `radius` (at the given grid offsets), in increasing index, with the
-    centres' distance (sqrt(dx² + dy²), as scipy's KD-tree measures it). Two passes, counting
-    then filling, so memory follows the kernel, not the offsets."""
+    centres' distance (sqrt(dx² + dy²), as scipy's KD-tree measures it). One pass, into arrays
+    that grow by doubling (a row takes at most one entry per offset), so memory follows the
+    kernel, not the offsets."""
     n = cell_index.size
     indptr = np.zeros(n + 1, dtype=np.int64)
+    capacity = max(2 * d_row.size, 16 * n)
+    indices, distance = np.empty(capacity, dtype=np.int64), np.empty(capacity)
     for i in range(n):
-        indptr[i + 1] = indptr[i] + _neighbours(i, cell_index, local, cols, centres, radius, d_row, d_col, None, None)
-    indices, distance = np.empty(indptr[n], dtype=np.int64), np.empty(indptr[n])
-    for i in range(n):
-        _neighbours(i, cell_index, local, cols, centres, radius, d_row, d_col, indices[indptr[i]:indptr[i + 1]],
-                    distance[indptr[i]:indptr[i + 1]])
-    return indptr, indices, distance
+        start = indptr[i]
+        if start + d_row.size > indices.size:
+            indices, distance = _grown(indices, start), _grown(distance, start)
+        indptr[i + 1] = start + _neighbours(i, cell_index, local, cols, centres, radius, d_row, d_col,
+                                            indices[start:start + d_row.size], distance[start:start + d_row.size])
+    return indptr, indices[:indptr[n]].copy(), distance[:indptr[n]].copy()
+
+
+@njit(cache=True, nogil=True)
+def _grown(values, used):  # pragma: no cover - compiled
+    """values with twice the room, its first `used` entries kept."""
+    grown = np.empty(2 * values.size, dtype=values.dtype)
+    grown[:used] = values[:used]
+    return grown
 
 
 @njit(cache=True, nogil=True)
 def _neighbours(i, cell_index, local, cols, centres, radius, d_row, d_col, indices, distance):  # pragma: no cover
-    """How many other burnable cells lie within `radius` of cell i; written in increasing index
-    into indices and distance when given."""
+    """How many other burnable cells lie within `radius` of cell i, written in increasing index
+    into indices and distance."""
     rows = local.size // cols
     row, col = cell_index[i] // cols, cell_index[i] % cols
     count = 0
@@ -126,12 +137,11 @@ def _neighbours(i, cell_index, local, cols, centres, radius, d_row, d_col, indic
                 dx, dy = centres[i, 0] - centres[j, 0], centres[i, 1] - centres[j, 1]
                 d = np.sqrt(dx ** 2 + dy ** 2)
                 if d <= radius:
-                    if indices is not None:
-                        q = count  # insertion sort: the row's cells in increasing index
-                        while q > 0 and indices[q - 1] > j:
-                            indices[q], distance[q] = indices[q - 1], distance[q - 1]
-                            q -= 1
-                        indices[q], distance[q] = j, d
+                    q = count  # insertion sort: the row's cells in increasing index
+                    while q > 0 and indices[q - 1] > j:
+                        indices[q], distance[q] = indices[q - 1], distance[q - 1]
+                        q -= 1
+                    indices[q], distance[q] = j, d
                     count += 1
     return count
 

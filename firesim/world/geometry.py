@@ -37,6 +37,16 @@ def rectangle(center: np.ndarray | Sequence, size: np.ndarray | Sequence) -> Pol
     return Polygon([(cx - hw, cy - hh), (cx + hw, cy - hh), (cx + hw, cy + hh), (cx - hw, cy + hh)])
 
 
+def rectangles(centers: np.ndarray, sizes: np.ndarray) -> np.ndarray:
+    """`rectangle` of each row of (n, 2) centers and sizes, made at once: the same vertices
+    (the same arithmetic), in one call into GEOS instead of a polygon's Python each."""
+    cx, cy = centers[:, 0], centers[:, 1]
+    hw, hh = sizes[:, 0] / 2.0, sizes[:, 1] / 2.0
+    corners = np.stack([np.column_stack(c) for c in ((cx - hw, cy - hh), (cx + hw, cy - hh), (cx + hw, cy + hh),
+                                                      (cx - hw, cy + hh))], axis=1)
+    return shapely.polygons(corners)
+
+
 def repaired(geometry: shapely.Geometry) -> Footprint | None:
     """The polygonal part of `geometry` made valid (self-crossing rings, overlapping parts
     merged), or None when nothing with an area is left. A footprint over `MAX_VERTICES`, or

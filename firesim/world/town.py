@@ -7,10 +7,12 @@ streets between the blocks) or read from files by `firesim.world.files`.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
+import shapely
 from shapely.geometry import MultiPolygon, Polygon
 
 from firesim.world import geometry
@@ -42,6 +44,26 @@ class Building:
     def radius(self) -> float:
         """Metres from the centroid to the farthest vertex."""
         return float(np.sqrt(((geometry.vertices(self.footprint) - self.centroid) ** 2).sum(axis=1)).max())
+
+
+def measure(buildings: Sequence[Building]) -> None:
+    """Every building's area, centroid and radius, for the simple polygons among them measured
+    at once (one call into GEOS for all, not one each): the same numbers their own properties
+    give, kept as those properties keep them."""
+    simple = [b for b in buildings if isinstance(b.footprint, Polygon) and "radius" not in b.__dict__]
+    if not simple:
+        return
+    footprints = np.array([b.footprint for b in simple], dtype=object)
+    areas = shapely.area(footprints)
+    centroids = shapely.get_coordinates(shapely.centroid(footprints))
+    vertices, ring = shapely.get_coordinates(shapely.get_exterior_ring(footprints), return_index=True)
+    last = np.r_[ring[1:] != ring[:-1], True]  # each ring's closing repeat of its first vertex
+    vertices, ring = vertices[~last], ring[~last]
+    offset = vertices - centroids[ring]
+    reach = np.sqrt(offset[:, 0] ** 2 + offset[:, 1] ** 2)  # as ((v - c) ** 2).sum(axis=1), per vertex
+    radii = np.maximum.reduceat(reach, np.flatnonzero(np.r_[True, ring[1:] != ring[:-1]]))
+    for building, area, centroid, radius in zip(simple, areas, centroids, radii, strict=True):
+        building.__dict__.update(area=float(area), centroid=centroid, radius=float(radius))
 
 
 @dataclass(frozen=True)
@@ -117,13 +139,13 @@ def generate_world(n_buildings: int, rng: np.random.Generator, layout: TownLayou
         bx = (slot % per_side) * pitch + layout.street_width / 2
         by = (slot // per_side) * pitch + layout.street_width / 2
         rects.extend(fill_block(bx, by, block_side, int(count), rng, layout))
-    buildings = tuple(
-        Building(f"b{i}", geometry.rectangle(((r[0] + r[2]) / 2, (r[1] + r[3]) / 2), (r[2] - r[0], r[3] - r[1])))
-        for i, r in enumerate(rects)
-    )
+    x0, y0, x1, y1 = np.array(rects, dtype=float).reshape(-1, 4).T
+    centers, sizes = np.column_stack([(x0 + x1) / 2, (y0 + y1) / 2]), np.column_stack([x1 - x0, y1 - y0])
+    footprints = geometry.rectangles(centers, sizes)
+    buildings = tuple(Building(f"b{i}", footprint) for i, footprint in enumerate(footprints))
     fires = tuple(buildings[i].id for i in rng.choice(len(buildings), size=min(layout.initial_fires,
                                                                                 len(buildings)), replace=False))
     return World(size=(side, side), buildings=buildings, fires=fires)
 
 
-__all__ = ["Building", "World", "WorldError", "TownLayout", "generate_world", "town_side"]
+__all__ = ["Building", "World", "WorldError", "TownLayout", "generate_world", "measure", "town_side"]

@@ -315,6 +315,7 @@ def test_replaced_episodes_carry_on_exactly_as_regrouped_ones(worlds):
     pair = [(layout, state), (layout, state.copy())]
     controller = MarketController()
     rng = np.random.default_rng(0)
+    buffers = set()
     for round_ in range(14):
         slots = np.sort(rng.choice(3, size=rng.integers(1, 3), replace=False))
         fresh = [make() for _ in slots]
@@ -322,6 +323,7 @@ def test_replaced_episodes_carry_on_exactly_as_regrouped_ones(worlds):
         fresh_state = environment.reset(fresh_layout, [s for _, s in fresh])
         (a_layout, a_state), (b_layout, b_state) = pair
         a = replaced(a_layout, a_state, slots, fresh_layout, fresh_state)
+        buffers.add(id(a[0].growth))
         index = dict(zip(slots.tolist(), range(len(slots)), strict=True))
         b = regroup([(fresh_layout, fresh_state.copy(), index[i]) if i in index else (b_layout, b_state, i)
                      for i in range(3)])
@@ -338,3 +340,4 @@ def test_replaced_episodes_carry_on_exactly_as_regrouped_ones(worlds):
             np.testing.assert_array_equal(a_state.positions[e], b_state.positions[e])
             np.testing.assert_array_equal(a_state.health[a_layout.buildings(e)], b_state.health[b_layout.buildings(e)])
     assert len(a_layout.models) < 3 + 14 * 2  # worlds no episode plays were dropped on the way
+    assert len(buffers) == 1  # and the batch rebuilt in its own buffers (their pages kept)

@@ -2,10 +2,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import shapely
 import yaml
 
+from firesim.world import geometry
 from firesim.world.files import load_world, save_world
-from firesim.world.town import TownLayout, generate_world
+from firesim.world.town import Building, TownLayout, generate_world, measure
 from plumbing.inputs import InputError
 
 BAD = Path(__file__).resolve().parents[1] / "data" / "bad"
@@ -45,6 +47,43 @@ def test_generation_is_seeded():
     c = generate_world(18, np.random.default_rng(4))
     assert all(x.footprint.equals_exact(y.footprint, 0.0) for x, y in zip(a.buildings, b.buildings, strict=True))
     assert not all(x.footprint.equals_exact(y.footprint, 0.0) for x, y in zip(a.buildings, c.buildings, strict=True))
+
+
+def test_rectangles_made_at_once_are_the_rectangles_made_one_by_one():
+    """`geometry.rectangles` (all of a town's buildings in one call) gives, vertex for vertex,
+    what `geometry.rectangle` gives each, on random centres and sizes of every magnitude."""
+    rng = np.random.default_rng(0)
+    centers = rng.uniform(-1e4, 1e4, size=(500, 2)) * 10.0 ** rng.integers(-3, 2, size=(500, 1))
+    sizes = rng.uniform(0.01, 50.0, size=(500, 2))
+    made = geometry.rectangles(centers, sizes)
+    for shape, center, size in zip(made, centers, sizes, strict=True):
+        assert shape.equals_exact(geometry.rectangle(center, size), 0.0)
+        assert shapely.to_wkb(shape) == shapely.to_wkb(geometry.rectangle(center, size))
+
+
+@pytest.mark.parametrize("source", ["generated", "drawn"])
+def test_buildings_measured_at_once_are_measured_as_their_properties(source):
+    """`town.measure` (areas, centroids and radii of many buildings in one pass) gives the
+    numbers each building's own properties give, to the bit: generated towns, and drawn
+    polygons of many vertices, concave ones and a multipolygon among them (left to its own)."""
+    rng = np.random.default_rng(1)
+    if source == "generated":
+        buildings = [b for s in range(20) for b in generate_world(18, np.random.default_rng(s)).buildings]
+    else:
+        buildings = []
+        for k in range(60):
+            angles = np.sort(rng.uniform(0, 2 * np.pi, size=rng.integers(3, 40)))
+            radii = rng.uniform(1.0, 30.0, size=angles.size)
+            ring = np.column_stack([radii * np.cos(angles), radii * np.sin(angles)]) + rng.uniform(0, 500, size=2)
+            buildings.append(Building(f"p{k}", ring))
+        buildings.append(Building("m", shapely.MultiPolygon([geometry.rectangle((0, 0), (2, 2)),
+                                                             geometry.rectangle((9, 9), (3, 1))])))
+    fresh = [Building(b.id, b.footprint) for b in buildings]
+    measure(buildings)
+    for measured, own in zip(buildings, fresh, strict=True):
+        assert measured.area == own.area
+        assert np.array_equal(measured.centroid, own.centroid)
+        assert measured.radius == own.radius
 
 
 def _fill_block_in_python(x0, y0, side, count, rng, layout):
