@@ -220,7 +220,7 @@ def price_batch(arrays: Arrays, world_of, episode_b_start, episodes, health, bur
         for a in range(n_agents):
             here = cell_of(positions[e, a, 0], positions[e, a, 1], inverse_cell, cols, rows)
             travel_row(arrays.fields, arrays.field_start[wb0:wb1], asked[b0:b1], own, here,
-                       arrays.nearest_passable[g0:], arrays.centres[g0:], arrays.centroid[wb0:wb1],
+                       arrays.nearest_passable[g0:], cols, arrays.centroid[wb0:wb1],
                        arrays.radius[wb0:wb1], arrays.cell[w], times[a])
             for t in range(count):
                 times[a, t] = times[a, t] * inverse_speed

@@ -190,7 +190,7 @@ def _observe(arrays: Arrays, world_of, episode_b_start, episodes, rows, health, 
             if spent.size:
                 travel_row(arrays.fields, arrays.field_start[wb0:wb1], asked[b0:b1], spent,
                            cell_of(x, y, inverse_cell, cols, n_rows), arrays.nearest_passable[g0:],
-                           arrays.centres[g0:], arrays.centroid[wb0:wb1], arrays.radius[wb0:wb1], arrays.cell[w],
+                           cols, arrays.centroid[wb0:wb1], arrays.radius[wb0:wb1], arrays.cell[w],
                            metres)
                 for k in range(spent.size):
                     units[spent[k]] = metres[k] * inverse_speed * unit  # travel_row gives metres of path

@@ -113,7 +113,7 @@ def _runs(pieces: Sequence[tuple[Layout, BatchState, int]]) -> list[tuple[Layout
 # Static arrays of a layout, by how two layouts' arrays join: per element (world-relative
 # indices, end to end), per world, and offsets per world into another array.
 _PER_ELEMENT = ("relative_size", "first_cell", "cell_count", "centroid", "radius", "field_start", "building_of_cell",
-                "k_indptr", "k_indices", "k_weights", "moves", "neighbour", "nearest_passable", "centres", "near_ptr",
+                "k_indptr", "k_indices", "k_weights", "move_mask", "nearest_passable", "near_ptr",
                 "near", "gap", "around_ptr", "around", "blur", "fields")
 _PER_WORLD = ("cols", "cell", "eager", "step_length")
 _OFFSETS_INTO = {"k_start": "k_indptr", "geo_start": "near_ptr", "k_data_start": "k_indices", "near_start": "near",

@@ -165,10 +165,8 @@ class Arrays(NamedTuple):
     k_indices: np.ndarray
     k_weights: np.ndarray
     k_data_start: np.ndarray  # (W,) offset of the world's indices and weights
-    moves: np.ndarray  # (G, 8) per grid cell
-    neighbour: np.ndarray  # (G, 8)
+    move_mask: np.ndarray  # (G,) uint8 per grid cell: bit k, the k-th move is open (`navigation`)
     nearest_passable: np.ndarray  # (G,)
-    centres: np.ndarray  # (G, 2)
     step_length: np.ndarray  # (W, 8)
     near_ptr: np.ndarray  # finite gaps between buildings (features.Neighbours), pointers relative to the world's own
     near: np.ndarray
@@ -321,7 +319,7 @@ def batch_arrays(models: list[WorldModel], into: dict[str, np.ndarray] | None = 
 
 
 # Arrays per element kept as int64, whatever integer type their worlds' parts come in.
-_INDEX_ARRAYS = ("first_cell", "cell_count", "field_start", "building_of_cell", "k_indptr", "k_indices", "neighbour",
+_INDEX_ARRAYS = ("first_cell", "cell_count", "field_start", "building_of_cell", "k_indptr", "k_indices",
                  "nearest_passable")
 
 
@@ -342,10 +340,8 @@ def _element_parts(models: list[WorldModel], field_parts: list[np.ndarray]) -> d
         "k_indptr": [k.indptr for k in kernels],
         "k_indices": [k.indices for k in kernels],
         "k_weights": [k.data for k in kernels],
-        "moves": [nav.moves for nav in navs],
-        "neighbour": [nav.neighbour for nav in navs],
+        "move_mask": [nav.move_mask for nav in navs],
         "nearest_passable": [nav.nearest_passable for nav in navs],
-        "centres": [nav.centres for nav in navs],
         "near_ptr": [m.geometry.near.indptr for m in models],
         "near": [m.geometry.near.indices for m in models],
         "gap": [m.geometry.near.values for m in models],
@@ -570,10 +566,12 @@ def next_state(layout: Layout, state: BatchState, targets: np.ndarray, outputs: 
     `counted`: whether it left counts for Python to strike (`outputs.counts`)."""
     struck = (_NONE,) * layout.n_episodes
     counts = outputs.counts
-    if struck_in_tick:
+    if struck_in_tick:  # a strike or two among all the episodes: grouped in Python, not by np.unique
         hit = list(struck)
-        for e in np.unique(np.searchsorted(layout.episode_b_start, np.flatnonzero(outputs.struck), side="right") - 1):
-            hit[e] = np.flatnonzero(outputs.struck[layout.buildings(e)])
+        buildings = np.flatnonzero(outputs.struck)
+        episodes = np.searchsorted(layout.episode_b_start, buildings, side="right") - 1
+        for e in dict.fromkeys(episodes.tolist()):
+            hit[e] = buildings[episodes == e] - layout.episode_b_start[e]
         struck = tuple(hit)
     if counted and np.count_nonzero(counts):  # (a tenth of the time of counts.any() on a small array)
         hit = list(struck)
@@ -701,6 +699,62 @@ def settled(layout: Layout, state: BatchState, episode: int) -> bool:
     return layout.config.fire.aftershock_rate == 0.0 or not (state.fuel[layout.cells(episode)] > 0.0).any()
 
 
+def outcomes(layout: Layout, state: BatchState, weights: np.ndarray, values: np.ndarray,
+             settled_out: np.ndarray) -> None:
+    """Every episode's weighted value (values[e] = the sum of weights * health over its buildings,
+    as `np.add.reduceat` sums it, to the bit) and whether it is `settled`, in one compiled pass."""
+    _outcomes(weights, state.health, state.burning, state.fuel, layout.episode_b_start, layout.episode_c_start,
+              layout.config.fire.aftershock_rate != 0.0, values, settled_out)
+
+
+@njit(cache=True, nogil=True)
+def _outcomes(weights, health, burning, fuel, episode_b_start, episode_c_start, aftershocks, values,
+              settled_out):  # pragma: no cover - compiled
+    weighted = np.empty(health.size)
+    for b in range(health.size):
+        weighted[b] = weights[b] * health[b]
+    for e in range(values.size):
+        b0, b1 = episode_b_start[e], episode_b_start[e + 1]
+        values[e] = weighted[b0] + numpy_sum(weighted, b0 + 1, b1 - b0 - 1)  # reduceat: the first, then the rest
+        calm = True
+        for b in range(b0, b1):
+            calm = calm and not burning[b]
+        if calm and aftershocks:
+            for c in range(episode_c_start[e], episode_c_start[e + 1]):
+                if fuel[c] > 0.0:
+                    calm = False
+                    break
+        settled_out[e] = calm
+
+
+@njit(cache=True, nogil=True)
+def numpy_sum(values, start, n):  # pragma: no cover - compiled
+    """values[start:start + n] summed as numpy sums a contiguous float64 array (its pairwise
+    summation, `loops_utils.h`): from zero below 8, eight running sums up to 128, halves above."""
+    if n < 8:
+        total = 0.0
+        for i in range(start, start + n):
+            total += values[i]
+        return total
+    if n <= 128:
+        r0, r1, r2, r3 = values[start], values[start + 1], values[start + 2], values[start + 3]
+        r4, r5, r6, r7 = values[start + 4], values[start + 5], values[start + 6], values[start + 7]
+        i = 8
+        while i < n - n % 8:
+            k = start + i
+            r0, r1, r2, r3 = r0 + values[k], r1 + values[k + 1], r2 + values[k + 2], r3 + values[k + 3]
+            r4, r5, r6, r7 = r4 + values[k + 4], r5 + values[k + 5], r6 + values[k + 6], r7 + values[k + 7]
+            i += 8
+        total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+        while i < n:
+            total += values[start + i]
+            i += 1
+        return total
+    half = n // 2
+    half -= half % 8
+    return numpy_sum(values, start, half) + numpy_sum(values, start + half, n - half)
+
+
 def _aftershocks(layout: Layout, episode: int, count: int, rng: np.random.Generator, fuel: np.ndarray,
                  intensity: np.ndarray, burning: np.ndarray) -> np.ndarray:
     """Ignite where this tick's `count` aftershocks strike (a Poisson process, counted from the
@@ -762,8 +816,7 @@ def _steer(arrays, world_of, episodes, positions, targets, heading, speed, veloc
         g0, b0 = arrays.g_start[w], arrays.b_start[w]
         inverse_cell = 1.0 / arrays.cell[w]
         cols, rows = arrays.cols[w], (arrays.g_start[w + 1] - g0) // arrays.cols[w]
-        moves, neighbour = arrays.moves[g0:], arrays.neighbour[g0:]
-        nearest, centres = arrays.nearest_passable[g0:], arrays.centres[g0:]
+        moves, nearest = arrays.move_mask[g0:], arrays.nearest_passable[g0:]
         for a in range(targets.shape[1]):
             velocities[e, a, 0] = 0.0
             velocities[e, a, 1] = 0.0
@@ -772,8 +825,8 @@ def _steer(arrays, world_of, episodes, positions, targets, heading, speed, veloc
             x, y = positions[e, a, 0], positions[e, a, 1]
             cell = cell_of(x, y, inverse_cell, cols, rows)
             start = arrays.field_start[b0 + targets[e, a]]
-            wx, wy, here = next_waypoint(arrays.fields, start, cell, moves, neighbour, arrays.step_length[w], nearest,
-                                         centres)
+            wx, wy, here = next_waypoint(arrays.fields, start, cell, moves, cols, arrays.step_length[w], nearest,
+                                         arrays.cell[w])
             arrived[e, a] = here
             if not here:
                 hx, hy = wx - x, wy - y

@@ -40,8 +40,9 @@ class NavigationFields:
         self.centroids, self.radii = centroids, radii
         rows, cols = grid.shape
         passable = grid.passable
-        # moves[cell, k]: may an agent step from `cell` to its k-th neighbour?
-        self.moves, self.move_mask, self.neighbour = _moves(passable, _OFFSETS)
+        # Bit k of move_mask[cell]: may an agent step from `cell` to its k-th neighbour (at
+        # `_OFFSETS[k]`: the flat index cell + d_row * cols + d_col)?
+        self.move_mask = _moves(passable, _OFFSETS)
         self.step_length = np.where(np.arange(8) < 4, grid.cell, grid.cell * math.sqrt(2.0))
         self._step_offset = (_OFFSETS[:, 0] * cols + _OFFSETS[:, 1]).astype(np.int64)  # flat index of each move
         ring_cells = [np.asarray(r, dtype=np.int64) for r in grid.reach]
@@ -60,7 +61,11 @@ class NavigationFields:
         # An agent pushed onto a blocked cell heads for the nearest passable one.
         _, (near_r, near_c) = distance_transform_edt(~passable, return_indices=True)
         self.nearest_passable = (near_r * cols + near_c).ravel()
-        self.centres = _centres(rows, cols, grid.cell)  # grid.centres of every cell, in one pass
+
+    @property
+    def moves(self) -> np.ndarray:
+        """(cells, 8) bool: whether each move is open (`move_mask`, unpacked)."""
+        return np.unpackbits(self.move_mask[:, None], axis=1, bitorder="little").astype(bool)
 
     @property
     def known(self) -> int:
@@ -126,20 +131,17 @@ class NavigationFields:
         radii = self.radii if self.radii is not None else np.zeros(len(self.field_start))
         known = self.field_start >= 0
         for a, cell in enumerate(cells):
-            travel_row(self.fields, self.field_start, known, buildings, int(cell), self.nearest_passable, self.centres,
-                       centroids, radii, self.grid.cell, out[a])
+            travel_row(self.fields, self.field_start, known, buildings, int(cell), self.nearest_passable,
+                       self.grid.shape[1], centroids, radii, self.grid.cell, out[a])
         return out
 
 
 @njit(cache=True, nogil=True)
 def _moves(passable, offsets):  # pragma: no cover - compiled
-    """(cells, 8) whether each move is open (its neighbour passable, and a diagonal's two
-    orthogonal neighbours too), the same as bits of a byte, and the neighbour each open move
-    reaches (0 where closed)."""
+    """(cells,) uint8: bit k says whether the k-th move is open (its neighbour passable, and a
+    diagonal's two orthogonal neighbours too)."""
     rows, cols = passable.shape
-    moves = np.empty((rows * cols, 8), dtype=np.bool_)
     mask = np.empty(rows * cols, dtype=np.uint8)
-    neighbour = np.empty((rows * cols, 8), dtype=np.int64)
     open_ = np.empty(8, dtype=np.bool_)
     for r in range(rows):
         for c in range(cols):
@@ -151,22 +153,10 @@ def _moves(passable, offsets):  # pragma: no cover - compiled
                 open_[k] = open_[k] and open_[k - 4] and open_[(k - 3) % 4]
             bits = 0
             for k in range(8):
-                moves[cell, k] = open_[k]
-                neighbour[cell, k] = cell + offsets[k, 0] * cols + offsets[k, 1] if open_[k] else 0
                 if open_[k]:
                     bits |= 1 << k
             mask[cell] = bits
-    return moves, mask, neighbour
-
-
-@njit(cache=True, nogil=True)
-def _centres(rows, cols, cell):  # pragma: no cover - compiled
-    out = np.empty((rows * cols, 2))
-    for r in range(rows):
-        for c in range(cols):
-            out[r * cols + c, 0] = (c + 0.5) * cell
-            out[r * cols + c, 1] = (r + 0.5) * cell
-    return out
+    return mask
 
 
 @njit(cache=True, nogil=True)
@@ -242,33 +232,48 @@ def _geodesic(sources, move_mask, step_offset, step_length, dist, queue, key):  
 
 
 @njit(cache=True, nogil=True)
-def travel_row(fields, field_start, known, buildings, cell, nearest_passable, centres, centroids, radii, cell_size,
+def travel_row(fields, field_start, known, buildings, cell, nearest_passable, cols, centroids, radii, cell_size,
                out):  # pragma: no cover - compiled
     """Metres from one agent cell to each of `buildings`: by its field where `known` (per building),
     else the straight line to the building's centroid less its radius (large worlds only). An
-    agent on a blocked cell is priced from the nearest passable one, plus one cell."""
+    agent on a blocked cell is priced from the nearest passable one, plus one cell. `cols`: the
+    grid's columns."""
     start = nearest_passable[cell]
     extra = 0.0 if start == cell else cell_size
+    x, y = centre_of(start, cols, cell_size)
     for t in range(buildings.size):
         b = buildings[t]
         if known[b]:
             out[t] = fields[field_start[b] + start] + extra
         else:
-            dx = centres[start, 0] - centroids[b, 0]
-            dy = centres[start, 1] - centroids[b, 1]
+            dx = x - centroids[b, 0]
+            dy = y - centroids[b, 1]
             out[t] = max(math.sqrt(dx * dx + dy * dy) - radii[b], 0.0) + extra
 
 
+@njit(cache=True, nogil=True, inline="always")
+def centre_of(cell, cols, cell_size):  # pragma: no cover - compiled
+    """The centre (x, y) of a grid cell, as `Grid.centres` computes it."""
+    return (cell % cols + 0.5) * cell_size, (cell // cols + 0.5) * cell_size
+
+
 @njit(cache=True, nogil=True)
-def next_waypoint(fields, start, cell, moves, neighbour, step_length, nearest_passable, centres):  # pragma: no cover
+def next_waypoint(fields, start, cell, move_mask, cols, step_length, nearest_passable,
+                  cell_size):  # pragma: no cover - compiled
     """The next cell centre (x, y) down the field at fields[start:] from `cell`, and whether the
-    agent has arrived (its cell is on the ring). Off the field or boxed in: the nearest passable cell."""
+    agent has arrived (its cell is on the ring). Off the field or boxed in: the nearest passable
+    cell. `move_mask` as `NavigationFields.move_mask`; `cols`, the grid's columns."""
     arrived = fields[start + cell] == 0.0
     best, best_cost = -1, np.inf
+    mask = move_mask[cell]
     for k in range(8):
-        if moves[cell, k]:
-            cost = fields[start + neighbour[cell, k]] + step_length[k]
+        if mask & (1 << k):
+            cost = fields[start + cell + _OFFSETS[k, 0] * cols + _OFFSETS[k, 1]] + step_length[k]
             if cost < best_cost:
                 best, best_cost = k, cost
-    nxt = neighbour[cell, best] if best >= 0 and best_cost < np.inf else nearest_passable[cell]
-    return centres[nxt, 0], centres[nxt, 1], arrived
+    if best >= 0 and best_cost < np.inf:
+        nxt = cell + _OFFSETS[best, 0] * cols + _OFFSETS[best, 1]
+    else:
+        nxt = nearest_passable[cell]
+    x, y = centre_of(nxt, cols, cell_size)
+    return x, y, arrived

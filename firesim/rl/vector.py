@@ -82,7 +82,7 @@ class FireVectorEnv(VectorEnv):
         self.episode_ids += 1
         self._ticks = np.zeros(self.num_envs, dtype=np.int64)
         self._ended[:] = False
-        self._values = self._fast_values()
+        self._values = self._outcomes()[0]
         return self._observe(), self._infos()
 
     def step(self, actions):
@@ -103,12 +103,11 @@ class FireVectorEnv(VectorEnv):
             stale = np.union1d(stale, restart)
         if stale.size:
             self._observe_rows(stale)
-        values = self._fast_values()
+        values, terminated = self._outcomes()
         rewards = values - self._values
         rewards[restart] = 0.0
         self._values = values
         truncated = self._ticks >= self.settings.ticks
-        terminated = self._settled()
         truncated &= ~terminated
         self._ended = terminated | truncated
         if self.same_step and self._ended.any():
@@ -132,7 +131,7 @@ class FireVectorEnv(VectorEnv):
         final = self._observed()  # of the state the step made
         self._restart(ended)
         self._ended[:] = False
-        self._values = self._fast_values()
+        self._values = self._outcomes()[0]
         self._observe_rows(ended)
         observations, infos = self._observed(), self._infos()  # the fresh episodes' masks
         infos["final_obs"] = np.empty(self.num_envs, dtype=object)
@@ -181,23 +180,18 @@ class FireVectorEnv(VectorEnv):
         self.episode_ids[slots] += 1
         self._ticks[slots] = 0
 
-    def _settled(self) -> np.ndarray:
-        """Per episode, `environment.settled`, for the whole batch at once."""
-        layout, state = self.layout, self.state
-        burning = np.logical_or.reduceat(state.burning, layout.episode_b_start[:-1])
-        if layout.config.fire.aftershock_rate == 0.0:
-            return ~burning
-        return ~burning & ~np.logical_or.reduceat(state.fuel > 0.0, layout.episode_c_start[:-1])
-
-    def _fast_values(self) -> np.ndarray:
-        """Each episode's value remaining for the rewards, summed at once (equal to
-        `value_remaining` but for the rounding of the sums' order)."""
+    def _outcomes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per episode, its value remaining for the rewards (equal to `value_remaining` but for
+        the rounding of the sums' order) and whether it is `environment.settled`, for the whole
+        batch in one compiled pass."""
         layout = self.layout
         if self._weights_of is not layout:
             sizes = np.concatenate([layout.model(e).sizes / layout.model(e).sizes.sum()
                                     for e in range(layout.n_episodes)])
             self._weights, self._weights_of = sizes, layout
-        return np.add.reduceat(self._weights * self.state.health, layout.episode_b_start[:-1])
+        values, settled = np.empty(self.num_envs), np.empty(self.num_envs, dtype=bool)
+        environment.outcomes(layout, self.state, self._weights, values, settled)
+        return values, settled
 
     def _observe(self) -> np.ndarray:
         """The observations of the current state (a fresh array), the masks kept for the infos."""

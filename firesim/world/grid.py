@@ -22,7 +22,7 @@ from firesim.world.town import World, WorldError
 FREE = -1
 DEFAULT_CELL = 2.0  # metres per grid cell
 MAX_WORLD_BYTES = 4 * 2**30  # grid, heat kernel and navigation fields of one world
-_GRID_BYTES_PER_CELL = 200  # owner, passability, moves, neighbours, centres, the graph's edges
+_GRID_BYTES_PER_CELL = 200  # owner, passability, moves, nearest passable cell, the fields' work space
 _KERNEL_BYTES_PER_BURNABLE_CELL = 113 * 12  # ~113 neighbours within 12 m at 2 m cells, CSR float + index
 _LAZY_FIELDS = 64  # fields a large (lazily priced) world typically computes
 EAGER_LIMIT = 300  # buildings; up to this every navigation field is computed

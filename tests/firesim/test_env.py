@@ -26,6 +26,7 @@ from firesim.core.features import FEATURE_NAMES, TaskFeatures
 from firesim.core.fire import FireParams
 from firesim.rl import pettingzoo_env as fire_env
 from firesim.rl.pettingzoo_env import MarketPolicy, parallel_env, vector_env
+from firesim.world.town import generate_world
 from learner import LinearPolicy
 
 
@@ -152,6 +153,31 @@ def test_settled_means_nothing_burns_and_nothing_can_ignite():
     assert not environment.settled(noisy, state, 0)  # an aftershock may still strike fuel
     state = replace(state, fuel=np.zeros_like(state.fuel))
     assert environment.settled(noisy, state, 0)
+
+
+@pytest.mark.parametrize("aftershock_rate", [0.0, 0.03])
+def test_a_batchs_outcomes_are_its_episodes_values_and_settled(aftershock_rate):
+    """`environment.outcomes` gives each episode what `np.add.reduceat` of weights * health and
+    `environment.settled` give, to the bit: towns of 18 to 300 buildings (numpy's pairwise
+    sums of every kind), states half burnt, quiet, burnt out or untouched."""
+    config = replace(SimConfig(), fire=FireParams(aftershock_rate=aftershock_rate))
+    rng = np.random.default_rng(5)
+    models = [WorldModel(generate_world(n, np.random.default_rng(n)), config) for n in (18, 40, 150, 300, 18)]
+    layout = Layout(models)
+    state = environment.reset(layout, range(len(models)))
+    weights = rng.random(state.health.size)
+    for kind in ("mixed", "quiet", "burnt out", "fresh"):
+        health, burning, fuel = rng.random(state.health.size), rng.random(state.health.size) < 0.2, state.fuel.copy()
+        if kind != "mixed":
+            burning[:] = kind == "fresh"
+        if kind == "burnt out":
+            health[:], fuel[:] = 0.0, 0.0
+            fuel[layout.cells(2)][:3] = 0.5  # but one episode's few cells
+        probe = replace(state, health=health, burning=burning, fuel=fuel)
+        values, settled = np.empty(layout.n_episodes), np.empty(layout.n_episodes, dtype=bool)
+        environment.outcomes(layout, probe, weights, values, settled)
+        np.testing.assert_array_equal(values, np.add.reduceat(weights * health, layout.episode_b_start[:-1]))
+        assert settled.tolist() == [environment.settled(layout, probe, e) for e in range(layout.n_episodes)]
 
 
 @pytest.mark.parametrize("bad", [-1, 19, 2.0, "3", True, None, np.array([1, 2])])

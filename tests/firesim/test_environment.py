@@ -220,9 +220,9 @@ def test_the_moves_are_their_definition_on_random_grids():
         nav = navigation.NavigationFields(grid)
         np.testing.assert_array_equal(nav.moves, want, err_msg=f"grid {trial}")
         np.testing.assert_array_equal(nav.move_mask, np.packbits(want, axis=1, bitorder="little")[:, 0])
-        reached = np.arange(rows * cols)[:, None] + offsets[:, 0] * cols + offsets[:, 1]
-        np.testing.assert_array_equal(nav.neighbour, np.where(want, reached, 0))
-        np.testing.assert_array_equal(nav.centres, grid.centres(np.arange(rows * cols)))
+        cells = np.arange(rows * cols)
+        centres = np.array([navigation.centre_of(c, cols, grid.cell) for c in cells]).reshape(-1, 2)
+        np.testing.assert_array_equal(centres, grid.centres(cells))  # the kernels' centres are the grid's
 
 
 def test_navigation_fields_are_scipys_dijkstra_on_random_grids():
@@ -234,7 +234,8 @@ def test_navigation_fields_are_scipys_dijkstra_on_random_grids():
         ring = rng.choice(flat, size=min(3, flat.size), replace=False) if flat.size else np.empty(0, np.int64)
         grid = Grid(2.0, (int(rows), int(cols)), np.full((rows, cols), -1, np.int32), passable, (ring,))
         nav = navigation.NavigationFields(grid)
-        moves, neighbour = nav.moves, nav.neighbour
+        moves = nav.moves
+        neighbour = np.arange(rows * cols)[:, None] + navigation._OFFSETS[:, 0] * cols + navigation._OFFSETS[:, 1]
         source = [u for u in range(rows * cols) for k in (0, 1, 4, 5) if moves[u, k] and passable.ravel()[u]]
         target = [neighbour[u, k] for u in range(rows * cols) for k in (0, 1, 4, 5)
                   if moves[u, k] and passable.ravel()[u]]
