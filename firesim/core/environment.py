@@ -235,7 +235,7 @@ class Layout:
             self._context = None if where.spaces is None else make_tick_context(self.arrays, (
                 self.world_of, self.episode_c_start, self.episode_b_start, config.agent_speed, config.substeps,
                 config.dt / config.substeps, where.spaces, where.bodies, *chipmunk.LAYOUT, config.fire.suppression,
-                self.fire_constants, fire.next_double, fire.states, after.next_double, after.states,
+                self.fire_constants, fire.uniform, fire.states, after.next_double, after.states,
                 self.poisson_compiled, math.exp(-self.aftershock_lambda), after.next_uint32))
             self._context_key = (self.arrays, state.bodies, state.fire_rngs, state.aftershock_rngs)  # held: ids kept
         return self._context

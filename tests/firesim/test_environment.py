@@ -373,6 +373,38 @@ def test_the_chipmunk_probe_finds_velocity_and_position():
     assert 6.0 < positions[0, 0, 1] < 8.0  # moved, and the wall held it (its centre line at 8)
 
 
+def test_pcg64_drawn_inline_is_numpys_pcg64():
+    """`streams.pcg64_fill` (four chains side by side, the state read and written where numpy
+    keeps it) gives the numbers `Generator.random` gives and leaves the state where it would:
+    every count from 0 to 40 and some long ones, from generators fresh, jumped, advanced and
+    half-way through a buffered 32-bit draw; a generator of another kind (Philox) goes through
+    its own `next_double`, as before."""
+    from firesim.core import streams
+
+    assert streams.INLINE_PCG64  # numpy's layout, as probed when the module loaded
+    rng = np.random.default_rng(7)
+    for count in [*range(41), 1000, 4097]:
+        seed = int(rng.integers(2**63))
+        ours, theirs = np.random.PCG64(seed), np.random.PCG64(seed)
+        for bits in (ours, theirs):  # the same history: advanced, a 32-bit draw buffered, jumped
+            bits.advance(count * 7919)
+            bits.random_raw()
+            np.random.Generator(bits).integers(2**31, dtype=np.int32)
+        if count % 3 == 0:
+            ours, theirs = ours.jumped(), theirs.jumped()
+        out = np.full(count + 2, -1.0)
+        streams.pcg64_fill(ours.ctypes.state_address, out, 1, count + 1)
+        np.testing.assert_array_equal(out[1:-1], np.random.Generator(theirs).random(count))
+        assert out[0] == out[-1] == -1.0
+        assert ours.state == theirs.state
+    philox = np.random.Generator(np.random.Philox(3))
+    known = streams.Streams((philox, np.random.default_rng(3)))
+    assert known.uniform[0] == known.next_double[0] and known.uniform[1] == 0
+    out = np.empty(5)
+    streams.uniform_into((philox,), np.array([0, 5]), out)
+    np.testing.assert_array_equal(out, np.random.Generator(np.random.Philox(3)).random(5))
+
+
 @pytest.mark.parametrize("lam", [0.03, 0.7, 4.0, 9.99, 0.0, 25.0])
 def test_compiled_draws_are_the_generators_own(lam):
     """`streams` draws through each generator's next_double: the numbers, and the Poisson
