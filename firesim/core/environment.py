@@ -511,7 +511,7 @@ def decision_inputs(context, changing):  # pragma: no cover - compiled
 @njit(cache=True, nogil=True)
 def _tick_job(context, changing):  # pragma: no cover - compiled
     """`_tick` on a job of `tick_jobs`; returns how many aftershocks it struck (none: `struck`
-    is untouched, and Python need not look at it)."""
+    is untouched, and Python need not look at it), `counts` left saying how many each episode drew."""
     (world_of, episode_c_start, episode_b_start, speed, substeps, sub_dt, spaces, bodies, position_at, velocity_at,
      space_step, suppression, constants, fire_next, fire_states, after_next, after_states, draw_counts,
      limit, after_next32) = context.statics
@@ -530,7 +530,6 @@ def _tick_job(context, changing):  # pragma: no cover - compiled
                 _strike(context.arrays, world_of, episode_c_start, episode_b_start, e, counts[e], after_next32[e],
                         after_next[e], after_states[e], constants[4], new_fuel, new_intensity, burning, struck)
                 strikes += counts[e]
-                counts[e] = 0  # struck here
     return strikes
 
 
@@ -562,16 +561,15 @@ def _strike(arrays, world_of, episode_c_start, episode_b_start, e, count, next_u
 def next_state(layout: Layout, state: BatchState, targets: np.ndarray, outputs: TickOutputs, struck_in_tick: bool,
                counted: bool) -> BatchState:
     """The state after the tick that wrote `outputs`: its aftershocks struck, the rest carried
-    on. `struck_in_tick`: whether the tick struck any itself (marked in `outputs.struck`);
-    `counted`: whether it left counts for Python to strike (`outputs.counts`)."""
+    on. `struck_in_tick`: whether the tick struck any itself (marked in `outputs.struck`, the
+    episodes that drew strikes in `outputs.counts`); `counted`: whether it left counts for
+    Python to strike (`outputs.counts`)."""
     struck = (_NONE,) * layout.n_episodes
     counts = outputs.counts
-    if struck_in_tick:  # a strike or two among all the episodes: grouped in Python, not by np.unique
+    if struck_in_tick:  # a strike or two among all the episodes: only theirs are looked at
         hit = list(struck)
-        buildings = np.flatnonzero(outputs.struck)
-        episodes = np.searchsorted(layout.episode_b_start, buildings, side="right") - 1
-        for e in dict.fromkeys(episodes.tolist()):
-            hit[e] = buildings[episodes == e] - layout.episode_b_start[e]
+        for e in np.flatnonzero(counts).tolist():
+            hit[e] = np.flatnonzero(outputs.struck[layout.buildings(e)])
         struck = tuple(hit)
     if counted and np.count_nonzero(counts):  # (a tenth of the time of counts.any() on a small array)
         hit = list(struck)

@@ -116,7 +116,10 @@ class FireVectorEnv(VectorEnv):
 
     def _step(self, targets: np.ndarray) -> np.ndarray:
         """Step every episode; returns the slots whose kept observations are not of the new state
-        (none where they were made inside the compiled tick, `Observer.step_and_observe`)."""
+        (none where they were made inside the compiled tick, `Observer.step_and_observe`). The
+        observations go into a fresh array (the last one is the caller's now: `_observed`)."""
+        if not self.team:
+            self._observations = np.empty_like(self._observations)
         stepped = self._observer.step_and_observe(self.layout, self.state, targets, self._observations, self._masks)
         if stepped is not None:
             self.state = stepped
@@ -128,7 +131,7 @@ class FireVectorEnv(VectorEnv):
         """Same-step autoreset: the ended episodes' last observations go to infos["final_obs"],
         fresh episodes take their slots, and the observations returned are their first."""
         ended = np.flatnonzero(self._ended)
-        final = self._observed()  # of the state the step made
+        final = dict(zip(ended.tolist(), self._observed()[ended], strict=True))  # of the step's state (a copy)
         self._restart(ended)
         self._ended[:] = False
         self._values = self._outcomes()[0]
@@ -195,6 +198,8 @@ class FireVectorEnv(VectorEnv):
 
     def _observe(self) -> np.ndarray:
         """The observations of the current state (a fresh array), the masks kept for the infos."""
+        if not self.team:
+            self._observations = np.empty_like(self._observations)
         self._observer.observe(self.layout, self.state, np.arange(self.num_envs), self._observations, self._masks)
         return self._observed()
 
@@ -203,8 +208,9 @@ class FireVectorEnv(VectorEnv):
         self._observer.observe(self.layout, self.state, slots, self._observations, self._masks, rows=slots)
 
     def _observed(self) -> np.ndarray:
-        """The kept observations, as returned (a fresh array)."""
-        return team_state(self._observations, self.slots) if self.team else self._observations.copy()
+        """The kept observations, as returned: each step writes a fresh array (`_step`), so the
+        caller may keep it; in team form, each episode's state made from them."""
+        return team_state(self._observations, self.slots) if self.team else self._observations
 
     def _infos(self) -> dict:
         return {"action_mask": self._masks.copy()}

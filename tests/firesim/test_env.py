@@ -264,13 +264,17 @@ def test_observations_made_inside_the_tick_are_those_of_the_state_it_made(same_s
             monkeypatch.setattr(venv._observer, "step_and_observe", lambda *_: None)
         rng = np.random.default_rng(4)
         frames, struck = [venv.reset(seed=40)], 0
+        copies = [frames[0][0].copy()]
         for _ in range(80):
             frames.append(venv.step(rng.integers(0, venv.hold + 1, size=(6, 3))))
+            copies.append(frames[-1][0].copy())
             struck += sum(hit.size > 0 for hit in venv.state.struck)
             if inside and not same_step:
                 observations, masks = np.zeros_like(frames[-1][0]), np.zeros_like(frames[-1][-1]["action_mask"])
                 Observer().observe(venv.layout, venv.state, np.arange(6), observations, masks)
                 assert np.array_equal(observations, frames[-1][0]) and np.array_equal(masks, venv.action_masks)
+        # the observations returned are the caller's: no later step writes into them
+        assert all(np.array_equal(frame[0], copy) for frame, copy in zip(frames, copies, strict=True))
         return frames, struck, venv.episode_ids.sum()
 
     (inside, struck, begun), (after, _, _) = play(True), play(False)
