@@ -27,7 +27,7 @@ def static_pieces(world: World) -> list[np.ndarray]:
     """The convex pieces of every footprint, as pymunk polygons take them (computed once per world)."""
     from firesim.world import geometry
 
-    return [piece for building in world.buildings for piece in geometry.convex_pieces(building.footprint)]
+    return geometry.convex_pieces_of([building.footprint for building in world.buildings])
 
 
 class ResponderPhysics:
@@ -35,17 +35,19 @@ class ResponderPhysics:
         self.space = pymunk.Space()
         self.space.iterations = 10
         static = self.space.static_body
+        walls = []
         for piece in static_pieces(world) if pieces is None else pieces:
-            shape = pymunk.Poly(static, [tuple(p) for p in piece])
+            shape = pymunk.Poly(static, piece.tolist())
             shape.collision_type = _WALL
             shape.friction = 0.0
-            self.space.add(shape)
+            walls.append(shape)
         w, h = world.size
         corners = [(0, 0), (w, 0), (w, h), (0, h)]
         for a, b in zip(corners, corners[1:] + corners[:1], strict=True):
             wall = pymunk.Segment(static, a, b, 0.5)
             wall.friction = 0.0
-            self.space.add(wall)
+            walls.append(wall)
+        self.space.add(*walls)  # in this order, as one by one
         self.bodies: list[pymunk.Body] = []
         for start in starts:
             body = pymunk.Body(1.0, pymunk.moment_for_circle(1.0, 0, radius))
@@ -55,11 +57,13 @@ class ResponderPhysics:
             shape.collision_type = _AGENT
             self.space.add(body, shape)
             self.bodies.append(body)
-        self._channel = _BatchChannel(self.space, self.bodies)
+        self._channel: _BatchChannel | None = None  # made when first stepped through pymunk
         self.addresses = _addresses(self.space, self.bodies)
         _alive.add(self)
 
     def positions(self) -> np.ndarray:
+        if self._channel is None:
+            return np.array([tuple(body.position) for body in self.bodies], dtype=float).reshape(-1, 2)
         return self._channel.positions().copy()
 
     def place(self, positions: np.ndarray) -> None:
@@ -73,7 +77,7 @@ class ResponderPhysics:
         clone = object.__new__(ResponderPhysics)
         clone.space = self.space.copy()
         clone.bodies = list(clone.space.bodies)
-        clone._channel = _BatchChannel(clone.space, clone.bodies)
+        clone._channel = None
         clone.addresses = _addresses(clone.space, clone.bodies)
         _alive.add(clone)
         return clone
@@ -91,6 +95,8 @@ class ResponderPhysics:
     def step(self, velocities: np.ndarray, dt: float) -> np.ndarray:
         """Set every body's velocity, advance dt, and return the (n, 2) positions (a view, valid
         until the next step)."""
+        if self._channel is None:
+            self._channel = _BatchChannel(self.space, self.bodies)
         self._channel.step(velocities, dt)
         return self._channel.positions()
 

@@ -121,6 +121,29 @@ def convex_pieces(footprint: Footprint) -> list[np.ndarray]:
     return pieces
 
 
+def convex_pieces_of(footprints: Sequence[Footprint]) -> list[np.ndarray]:
+    """Every footprint's `convex_pieces`, in order: the convex polygons without holes (a
+    generated town's every building) found and taken in a few calls into GEOS for all of them,
+    by the same test; the others one by one."""
+    simple = np.array([isinstance(f, Polygon) and not f.interiors for f in footprints], dtype=bool)
+    kept = np.array([f for f, s in zip(footprints, simple, strict=True) if s], dtype=object)
+    convex = np.zeros(len(footprints), dtype=bool)
+    rings: dict[int, np.ndarray] = {}
+    if kept.size:
+        area = shapely.area(kept)
+        whole = shapely.area(shapely.convex_hull(kept)) - area <= 1e-9 * np.maximum(area, 1.0)
+        coords, ring = shapely.get_coordinates(shapely.get_exterior_ring(kept), return_index=True)
+        bounds = np.searchsorted(ring, np.arange(kept.size + 1))
+        at = np.flatnonzero(simple)
+        convex[at[whole]] = True
+        for k in np.flatnonzero(whole):
+            rings[int(at[k])] = coords[bounds[k]:bounds[k + 1] - 1]  # without the closing repeat
+    pieces: list[np.ndarray] = []
+    for index, footprint in enumerate(footprints):
+        pieces.extend([rings[index]] if convex[index] else convex_pieces(footprint))
+    return pieces
+
+
 def is_axis_aligned_rectangle(footprint: Footprint) -> bool:
     if not isinstance(footprint, Polygon) or footprint.interiors:
         return False

@@ -86,6 +86,27 @@ def test_buildings_measured_at_once_are_measured_as_their_properties(source):
         assert measured.radius == own.radius
 
 
+def test_convex_pieces_found_at_once_are_those_found_one_by_one():
+    """`geometry.convex_pieces_of` (a world's convex footprints found in a few calls into GEOS)
+    gives every footprint's `convex_pieces`, in order, vertex for vertex: generated towns,
+    random star-shaped polygons (convex and not), a footprint with a hole, a multipolygon."""
+    rng = np.random.default_rng(0)
+    footprints = [b.footprint for s in range(20) for b in generate_world(18, np.random.default_rng(s)).buildings]
+    for _ in range(60):
+        angles = np.sort(rng.uniform(0, 2 * np.pi, size=rng.integers(3, 12)))
+        radii = rng.uniform(1.0, 9.0, size=angles.size) if rng.random() < 0.7 else np.full(angles.size, 5.0)
+        star = shapely.Polygon(np.column_stack([radii * np.cos(angles), radii * np.sin(angles)]))
+        if star.is_valid and star.area > 1.0:
+            footprints.insert(int(rng.integers(len(footprints))), star)
+    footprints.append(geometry.rectangle((0, 0), (10, 10)).difference(geometry.rectangle((0, 0), (2, 2))))
+    footprints.append(shapely.MultiPolygon([geometry.rectangle((0, 0), (2, 2)), geometry.rectangle((9, 9), (3, 1))]))
+    one_by_one = [piece for footprint in footprints for piece in geometry.convex_pieces(footprint)]
+    at_once = geometry.convex_pieces_of(footprints)
+    assert len(at_once) == len(one_by_one)
+    for a, b in zip(at_once, one_by_one, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
 def _fill_block_in_python(x0, y0, side, count, rng, layout):
     """The rejection sampler as it was written in Python, through the generator's methods."""
     placed, max_side, min_side, attempts = [], layout.max_side, layout.min_side, 0
