@@ -105,37 +105,45 @@ class WorldModel:
         if free_count < len(points):
             raise WorldError(f"the world has room for {free_count} responders (free cells clear of every wall), "
                              f"not {len(points)}")
-        taken = np.zeros(passable.size, dtype=bool)
+        open_cells = passable.copy()
+        rows, cols = self.grid.shape
         snapped = []
         for p in points:
-            choice = self._nearest_open_cell(p, passable & ~taken)
-            taken[choice] = True
+            choice = _nearest_open_cell(float(p[0]), float(p[1]), open_cells, rows, cols, float(self.grid.cell))
+            if choice < 0:
+                raise WorldError("the world has no free cell left for a responder")
+            open_cells[choice] = False
             centre = self.grid.centres(np.array([choice]))[0]
             inside_cell = np.abs(p - centre).max() < self.grid.cell / 2
             snapped.append(p if inside_cell else centre)
         return np.array(snapped, dtype=float)
 
-    def _nearest_open_cell(self, point: np.ndarray, open_cells: np.ndarray) -> int:
-        """The open cell whose centre is nearest the point (the lowest index among equals),
-        searched in growing windows: a best distance within the window's reach is the global best."""
-        rows, cols = self.grid.shape
-        cell = self.grid.cell
-        row, col = divmod(cell_of(float(point[0]), float(point[1]), 1.0 / cell, cols, rows), cols)
-        reach = 4
-        while True:
-            r0, r1 = max(row - reach, 0), min(row + reach + 1, rows)
-            c0, c1 = max(col - reach, 0), min(col + reach + 1, cols)
-            flat = (np.arange(r0, r1)[:, None] * cols + np.arange(c0, c1)[None, :]).ravel()
-            flat = flat[open_cells[flat]]
-            whole = r0 == 0 and c0 == 0 and r1 == rows and c1 == cols
-            if flat.size:
-                d2 = ((self.grid.centres(flat) - point) ** 2).sum(axis=1)
-                best = int(np.argmin(np.where(d2 == d2.min(), flat, np.iinfo(np.int64).max)))
-                if whole or d2[best] <= ((reach - 1) * cell) ** 2:
-                    return int(flat[best])
-            elif whole:
-                raise WorldError("the world has no free cell left for a responder")
-            reach *= 2
+
+@njit(cache=True, nogil=True)
+def _nearest_open_cell(x, y, open_cells, rows, cols, cell):  # pragma: no cover - compiled
+    """The open cell whose centre (as `Grid.centres` places it) is nearest the point (x, y), the
+    lowest index among equals, or -1 if none is open: searched in growing windows, as a best
+    distance within the window's reach is the global best."""
+    row, col = divmod(cell_of(x, y, 1.0 / cell, cols, rows), cols)
+    reach = 4
+    while True:
+        r0, r1 = max(row - reach, 0), min(row + reach + 1, rows)
+        c0, c1 = max(col - reach, 0), min(col + reach + 1, cols)
+        best, best_d2 = -1, np.inf
+        for r in range(r0, r1):  # in increasing index: the first of equals is kept
+            for c in range(c0, c1):
+                if open_cells[r * cols + c]:
+                    dx, dy = (c + 0.5) * cell - x, (r + 0.5) * cell - y
+                    d2 = dx * dx + dy * dy
+                    if d2 < best_d2:
+                        best, best_d2 = r * cols + c, d2
+        whole = r0 == 0 and c0 == 0 and r1 == rows and c1 == cols
+        margin = (reach - 1) * cell
+        if best >= 0 and (whole or best_d2 <= margin * margin):
+            return best
+        if whole:
+            return -1
+        reach *= 2
 
 
 class Arrays(NamedTuple):

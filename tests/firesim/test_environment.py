@@ -373,6 +373,28 @@ def test_the_chipmunk_probe_finds_velocity_and_position():
     assert 6.0 < positions[0, 0, 1] < 8.0  # moved, and the wall held it (its centre line at 8)
 
 
+def test_the_nearest_open_cell_is_the_nearest_of_all():
+    """`_nearest_open_cell`'s growing windows find what a search of every open cell finds: the
+    nearest centre, the lowest index among equals (points on cell corners and edges make ties),
+    -1 when nothing is open."""
+    rng = np.random.default_rng(3)
+    for trial in range(300):
+        rows, cols = (int(n) for n in rng.integers(1, 60, size=2))
+        cell = float(rng.choice([0.5, 1.0, 2.0, 3.0]))
+        open_cells = rng.random(rows * cols) < rng.choice([0.0, 0.002, 0.05, 0.6])
+        x, y = rng.uniform(-5, cols * cell + 5), rng.uniform(-5, rows * cell + 5)
+        if trial % 3 == 0:  # on a grid corner or edge
+            x, y = round(x / cell) * cell, round(y / cell * 2) / 2 * cell
+        flat = np.flatnonzero(open_cells)
+        got = environment._nearest_open_cell(x, y, open_cells, rows, cols, cell)
+        if not flat.size:
+            assert got == -1
+            continue
+        grid = Grid(cell, (rows, cols), np.full((rows, cols), -1, np.int32), open_cells.reshape(rows, cols), ())
+        d2 = ((grid.centres(flat) - np.array([x, y])) ** 2).sum(axis=1)
+        assert got == flat[d2 == d2.min()].min(), f"trial {trial}"
+
+
 def test_pcg64_drawn_inline_is_numpys_pcg64():
     """`streams.pcg64_fill` (four chains side by side, the state read and written where numpy
     keeps it) gives the numbers `Generator.random` gives and leaves the state where it would:
