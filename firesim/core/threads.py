@@ -131,7 +131,7 @@ def run_all(work: Callable[..., Any], jobs: Sequence[tuple]) -> list:
         return [work(*jobs[0])] if jobs else []
     global _CREW
     crew = _crew()
-    if len(jobs) <= THREADS and crew.busy.acquire(blocking=False):
+    if len(jobs) - 1 <= len(crew.helpers) and crew.busy.acquire(blocking=False):
         try:
             return crew.run(work, jobs)
         finally:

@@ -63,16 +63,13 @@ def test_the_callers_error_gives_the_crew_up_and_the_next_call_makes_another():
     assert threads.run_all(_square, [(5,), (6,), (7,)]) == [25, 36, 49]
 
 
-def test_calls_from_several_threads_and_from_inside_jobs_all_get_their_results():
-    def nested(x):
-        return sum(threads.run_all(_square, [(x,), (x + 1,)]))
-
+def test_calls_from_several_threads_at_once_all_get_their_results():
     results, errors = {}, []
 
     def caller(base):
         try:
-            for k in range(20):
-                results[(base, k)] = threads.run_all(nested, [(base + k,), (base + k + 2,)])
+            for k in range(30):
+                results[(base, k)] = threads.run_all(_square, [(base + k + j,) for j in range(1 + k % 4)])
         except BaseException as error:  # noqa: BLE001 - reported below
             errors.append(error)
 
@@ -80,8 +77,23 @@ def test_calls_from_several_threads_and_from_inside_jobs_all_get_their_results()
     for t in callers:
         t.start()
     for t in callers:
-        t.join()
-    assert not errors
+        t.join(timeout=60)
+    assert not errors and not any(t.is_alive() for t in callers)
     for (base, k), got in results.items():
-        x = base + k
-        assert got == [x * x + (x + 1) ** 2, (x + 2) ** 2 + (x + 3) ** 2]
+        assert got == [(base + k + j) ** 2 for j in range(1 + k % 4)]
+
+
+def test_a_job_on_the_crew_may_call_run_all_itself():
+    """A crew's job that calls `run_all` finds the crew busy and takes the pool."""
+    def nested(x):
+        return sum(threads.run_all(_square, [(x,), (x + 1,)]))
+
+    assert threads.run_all(nested, [(1,), (3,), (5,)]) == [1 + 4, 9 + 16, 25 + 36]
+
+
+def test_a_crew_made_for_fewer_threads_leaves_the_rest_to_the_pool(monkeypatch):
+    """`THREADS` raised after the crew was made (a test's monkeypatch): more jobs than helpers."""
+    crew = threads._crew()
+    monkeypatch.setattr(threads, "THREADS", 8)
+    assert threads.run_all(_square, [(k,) for k in range(8)]) == [k * k for k in range(8)]
+    assert threads._crew() is crew
