@@ -15,6 +15,7 @@ from numba import njit
 
 from market import UNASSIGNED, interacting_auction, optimal_assignment, sequential_auction
 from market.auction import interacting_auction_into
+from market.sums import numpy_sum
 
 
 class _Demonstrated:
@@ -199,14 +200,14 @@ def _interacting_solve(base, bias, wrong_pairs, loss_scale, interaction, scale, 
     for i in range(chosen.size):
         for j in range(chosen.size):
             block[i * chosen.size + j] = interaction[chosen[i], chosen[j]]
-    joint[d] = 0.5 * _numpy_sum(block)
+    joint[d] = 0.5 * numpy_sum(block, 0, block.size)
     fixed = np.empty(chosen.size)
     k = 0
     for a in range(n_agents):
         if allocation[a] != UNASSIGNED:
             fixed[k] = base[a, allocation[a]]
             k += 1
-    return _SOLVED, _wrong_decisions(allocation, demonstrated, by_task, n_tasks), _numpy_sum(fixed)
+    return _SOLVED, _wrong_decisions(allocation, demonstrated, by_task, n_tasks), numpy_sum(fixed, 0, fixed.size)
 
 
 @njit(cache=True, nogil=True)
@@ -223,29 +224,6 @@ def _wrong_decisions(allocation, demonstrated, by_task, n_tasks):  # pragma: no 
         if t != UNASSIGNED and not served[t]:
             missed[t] = True
     return float(np.count_nonzero(missed))
-
-
-@njit(cache=True, nogil=True)
-def _numpy_sum(a):  # pragma: no cover - compiled
-    """float(a.sum()) of a 1-D float64 array of at most 128 entries, as numpy adds: from zero,
-    pairwise in blocks of eight (its loops/sum.c, one block)."""
-    n = a.size
-    if n < 8:
-        total = 0.0
-        for i in range(n):
-            total += a[i]
-        return 0.0 + total
-    r = a[:8].copy()
-    i = 8
-    while i < n - (n % 8):
-        for j in range(8):
-            r[j] += a[i + j]
-        i += 8
-    total = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
-    while i < n:
-        total += a[i]
-        i += 1
-    return 0.0 + total
 
 
 @dataclass(frozen=True)
