@@ -129,3 +129,44 @@ def test_importing_a_package_with_kernels_checks_the_caches():
     import market  # noqa: F401
 
     assert compiled_cache._checked
+
+
+def _compiled_functions(path: Path):
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.FunctionDef) and any(
+                "njit" in ast.unparse(d) or "jit(" in ast.unparse(d) for d in node.decorator_list):
+            yield node
+
+
+def test_no_compiled_function_calls_itself():
+    """The class of a crash: a recursive kernel, cached, segfaults the process when another
+    module's cached kernel that calls it is loaded from numba's cache (a fresh process, a warm
+    cache: `firesim iterate` died in MMP). Kernels walk trees with their own stacks."""
+    recursive = []
+    for root in ("market", "learner", "plumbing", "firesim", "strategy_game"):
+        for path in (ROOT / root).rglob("*.py"):
+            for fn in _compiled_functions(path):
+                calls = {n.func.id for n in ast.walk(fn) if isinstance(n, ast.Call) and isinstance(n.func, ast.Name)}
+                if fn.name in calls:
+                    recursive.append(f"{path.relative_to(ROOT)}:{fn.name}")
+    assert not recursive, recursive
+
+
+def test_kernels_that_call_across_modules_run_from_a_warm_cache():
+    """The learner's interacting example and the env's outcomes call `market.sums` from their own
+    cached kernels: a fresh process loading them from the cache (the second run) must work."""
+    program = textwrap.dedent("""
+        import numpy as np
+        from learner import InteractingExample
+        from market.sums import numpy_sum
+        kernel = np.ones((4, 4)) - np.eye(4)
+        example = InteractingExample(-np.arange(12.0).reshape(3, 4), np.ones((4, 1)), np.array([0, 1, 2]),
+                                     interaction=kernel)
+        features, loss, base = example.loss_augmented(np.array([1.0, -2.0]), 1.0)
+        print(float(features.sum()) + loss + base + numpy_sum(np.arange(1000.0), 0, 1000))
+    """)
+    outputs = [subprocess.run([sys.executable, "-c", program], capture_output=True, text=True, cwd=ROOT)
+               for _ in range(2)]
+    for run in outputs:
+        assert run.returncode == 0, run.stderr[-2000:]
+    assert outputs[0].stdout == outputs[1].stdout
