@@ -153,8 +153,9 @@ def test_no_compiled_function_calls_itself():
 
 
 def test_kernels_that_call_across_modules_run_from_a_warm_cache():
-    """The learner's interacting example and the env's outcomes call `market.sums` from their own
-    cached kernels: a fresh process loading them from the cache (the second run) must work."""
+    """The learner's interacting example calls `market.sums` from its own cached kernel (as the
+    env's outcomes do): a fresh process loading both from the cache (the second run) must work,
+    the sum long enough (1,000) to take the pairwise tree's halves."""
     program = textwrap.dedent("""
         import numpy as np
         from learner import InteractingExample
