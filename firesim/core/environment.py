@@ -25,7 +25,7 @@ from numba import njit
 from firesim.core import chipmunk, streams, threads
 from firesim.core import fire as firemodel
 from firesim.core.features import WorldGeometry, world_geometry
-from firesim.core.navigation import NavigationFields, next_waypoint
+from firesim.core.navigation import NavigationFields, centre_of, next_waypoint
 from firesim.core.physics import ResponderPhysics, handles, static_pieces
 from firesim.core.tick_context import DecisionContext, TickContext, make_tick_context
 from firesim.world.grid import DEFAULT_CELL, Grid, cell_of, rasterise
@@ -134,7 +134,8 @@ def _nearest_open_cell(x, y, open_cells, rows, cols, cell):  # pragma: no cover 
         for r in range(r0, r1):  # in increasing index: the first of equals is kept
             for c in range(c0, c1):
                 if open_cells[r * cols + c]:
-                    dx, dy = (c + 0.5) * cell - x, (r + 0.5) * cell - y
+                    cx, cy = centre_of(r * cols + c, cols, cell)
+                    dx, dy = cx - x, cy - y
                     d2 = dx * dx + dy * dy
                     if d2 < best_d2:
                         best, best_d2 = r * cols + c, d2
