@@ -160,6 +160,11 @@ def run_command(prog: str, build_parser: Callable[[], argparse.ArgumentParser], 
     before Ctrl-C is handled, the option it is about (from the parsed arguments), put before
     its message: library code never speaks command line itself.
     """
+    with interrupts.watching():
+        return _run_command(prog, build_parser, argv, interrupted_hints, options, prelude)
+
+
+def _run_command(prog, build_parser, argv, interrupted_hints, options, prelude) -> int:
     args = None
     command = prog
     try:
@@ -200,6 +205,7 @@ def run_command(prog: str, build_parser: Callable[[], argparse.ArgumentParser], 
 
 
 def _interrupted(command: str, hints: dict[str, str] | None) -> int:
+    interrupts.answered()
     hint = (hints or {}).get(command.split(" ")[1] if " " in command else "", "")
     print(f"\n{command}: interrupted{hint}", file=sys.stderr)
     return 130

@@ -7,6 +7,13 @@ an exception set"; a C extension's import: "ImportError: initialization failed")
 makes a step whole: a signal landing inside it is raised when it ends. `caused_by_interrupt`
 recognises an interrupt that surfaced as another error anyway.
 
+An interrupt can also be swallowed: a library importing a C extension at that instant gets it
+as an ImportError and falls back (`try: import x / except ImportError`), and the command would
+run on to its end. So, while a command runs (`watching`), an interrupt raised stays unanswered
+until the command reports it (`answered`), and `check`, which long work calls as it goes
+(every `Progress.advance`), raises it again: work going on normally after an unanswered
+interrupt is work that swallowed it.
+
 Signals are handled on the main thread only, so `held()` holds them there only: on another
 thread it changes nothing (an interrupt must not wait for, or land in, a worker's block).
 """
@@ -20,6 +27,8 @@ from contextlib import contextmanager
 
 _depth = 0  # how many held() are open
 _pending = False  # a signal arrived while held
+_unanswered = False  # an interrupt was raised, and the command has not reported it yet
+_watching = False  # a command runs (`watching`): outside one, an interrupt is the caller's to handle
 
 
 def handle(signum, frame) -> None:
@@ -28,7 +37,40 @@ def handle(signum, frame) -> None:
     if _depth:
         _pending = True
         return
+    _raise()
+
+
+def _raise() -> None:
+    global _unanswered
+    _unanswered = True
     raise KeyboardInterrupt
+
+
+def check() -> None:
+    """Raise again an interrupt that was raised and swallowed on its way out (see above); a
+    global's look otherwise, cheap enough for every tick."""
+    if _watching and _unanswered and threading.current_thread() is threading.main_thread():
+        raise KeyboardInterrupt
+
+
+def answered() -> None:
+    """The interrupt reached the command, which reports it: `check` lets work go on again."""
+    global _unanswered
+    _unanswered = False
+
+
+@contextmanager
+def watching() -> Iterator[None]:
+    """While a command runs, `check` raises an interrupt left unanswered; before and after it
+    (a library use, a test, a notebook), an interrupt its caller caught is left alone."""
+    global _watching
+    answered()
+    _watching = True
+    try:
+        yield
+    finally:
+        _watching = False
+        answered()
 
 
 def install() -> None:
@@ -53,7 +95,7 @@ def held() -> Iterator[None]:
         _depth -= 1
         if not _depth and _pending:
             _pending = False
-            raise KeyboardInterrupt
+            _raise()
 
 
 def caused_by_interrupt(exc: BaseException) -> bool:

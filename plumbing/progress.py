@@ -5,6 +5,8 @@ from __future__ import annotations
 import sys
 import time
 
+from plumbing import interrupts
+
 
 class Progress:
     def __init__(self, total: int, label: str, enabled: bool | None = None, stream=None) -> None:
@@ -15,6 +17,7 @@ class Progress:
         self._last = 0.0
 
     def advance(self, count: int = 1) -> None:
+        interrupts.check()  # long work goes on here: an interrupt swallowed before is raised again
         self.done += count
         now = time.perf_counter()
         if self.enabled and (now - self._last > 0.1 or self.done >= self.total):

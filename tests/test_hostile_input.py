@@ -329,8 +329,8 @@ def loaded(pid: int, library: str) -> bool:
 @pytest.mark.skipif(not Path("/proc").exists(), reason="reads processes from /proc")
 @pytest.mark.parametrize("delay", [0.0, 0.3, 1.5])
 def test_ctrl_c_while_starting_up_is_a_clean_exit(delay):
-    # A run far longer than the presses below (100,000 ticks took under 3 s: a first press lost
-    # while a library loaded let it finish before the second, exit 0, in CI once).
+    # A run far longer than the presses below (100,000 ticks took under 3 s; in CI once a first
+    # press a library swallowed let it finish, exit 0: now `interrupts.check` raises it again).
     proc = subprocess.Popen([sys.executable, "-m", "firesim", "run", "--ticks", "1000000"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     # Past Python's own start-up (which no program can guard) once the command line's first

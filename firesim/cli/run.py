@@ -18,6 +18,7 @@ from firesim.cli.options import (
     world_files,
     world_spec,
 )
+from plumbing import interrupts
 from plumbing.commands import refuse_overwriting_inputs
 from plumbing.inputs import strict_json
 
@@ -69,6 +70,7 @@ def command_run(args: argparse.Namespace) -> int:
             run_episode(sim, args.ticks, after_tick)
         except KeyboardInterrupt:
             interrupted = True
+            interrupts.answered()  # reported below, after the episode's result
     print_run(args, sim, policy.name)
     if interrupted:
         print(f"{PROG} run: interrupted after {sim.tick} ticks", file=sys.stderr)

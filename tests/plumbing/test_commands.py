@@ -2,11 +2,13 @@
 surfaces as another error (a C extension's import, numba's dispatcher, a cleanup it interrupted)."""
 
 import argparse
+import signal
 
 import pytest
 
 from plumbing.commands import run_command
 from plumbing.interrupts import caused_by_interrupt
+from plumbing.progress import Progress
 
 
 def _parser_with(handler):
@@ -72,3 +74,75 @@ def test_the_same_errors_without_an_interrupt_are_left_alone(kind):
 
     with pytest.raises(kind):
         run_command("tool", _parser_with(broken), [])
+
+
+def _swallowed_as_import_error(args):
+    try:
+        try:
+            signal.raise_signal(signal.SIGINT)
+        except KeyboardInterrupt:
+            raise ImportError("initialization failed")  # noqa: B904 - as pybind11 turns it
+    except ImportError:
+        pass  # the library's fallback
+
+
+def _swallowed_by_a_catch_all(args):
+    try:
+        signal.raise_signal(signal.SIGINT)
+    except BaseException:  # noqa: BLE001, S110 - as careless library code does
+        pass
+
+
+@pytest.mark.parametrize("swallow", [_swallowed_as_import_error, _swallowed_by_a_catch_all])
+def test_an_interrupt_a_library_swallowed_ends_the_long_work_after_it(capsys, swallow):
+    """The class: a Ctrl-C raised and caught on its way out (not by us). The work that goes on
+    after it (here 10,000 steps of a progress bar) is interrupted at its next step: exit 130."""
+    steps = []
+
+    def handler(args):
+        swallow(args)
+        with Progress(10_000, "work", enabled=False) as bar:
+            for _ in range(10_000):
+                steps.append(1)
+                bar.advance()
+        return 0
+
+    assert run_command("tool", _parser_with(handler), []) == 130
+    assert len(steps) == 1  # stopped at the first step after the swallowed interrupt
+    assert "interrupted" in capsys.readouterr().err
+
+
+def test_after_an_interrupt_is_reported_work_goes_on():
+    """Answered (the command reported it), an interrupt is not raised again: a later command in
+    the same process (the tests, a notebook) runs its progress to the end."""
+    def interrupted(args):
+        signal.raise_signal(signal.SIGINT)
+
+    assert run_command("tool", _parser_with(interrupted), []) == 130
+
+    def long_work(args):
+        with Progress(100, "work", enabled=False) as bar:
+            for _ in range(100):
+                bar.advance()
+        return 0
+
+    assert run_command("tool", _parser_with(long_work), []) == 0
+
+
+def test_outside_a_command_an_interrupt_caught_by_its_caller_is_left_alone():
+    """A library use (a notebook, a test) that catches its own Ctrl-C then runs more work: no
+    interrupt is raised again there, since no command is waiting to report one."""
+    from plumbing import interrupts
+
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    interrupts.install()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            signal.raise_signal(signal.SIGINT)
+        with Progress(100, "work", enabled=False) as bar:
+            for _ in range(100):
+                bar.advance()
+        assert bar.done == 100
+    finally:
+        signal.signal(signal.SIGINT, before[0])
+        signal.signal(signal.SIGTERM, before[1])
