@@ -18,6 +18,9 @@ def _redeliver_interrupts(unraisable) -> None:
     would be lost the same way), to be raised at a bytecode outside the callback
     (`plumbing.interrupts`); anything else is reported."""
     if unraisable.exc_type is not None and issubclass(unraisable.exc_type, KeyboardInterrupt):
+        interrupts = sys.modules.get("plumbing.interrupts")
+        if interrupts is not None:  # delivered again here, so `interrupts.check` must not raise it too
+            interrupts.answered()
         again = threading.Timer(REDELIVERY_S, _thread.interrupt_main)
         again.daemon = True
         again.start()

@@ -146,3 +146,34 @@ def test_outside_a_command_an_interrupt_caught_by_its_caller_is_left_alone():
     finally:
         signal.signal(signal.SIGINT, before[0])
         signal.signal(signal.SIGTERM, before[1])
+
+
+def test_an_interrupt_lost_inside_compiled_code_is_delivered_once():
+    """Lost in a callback of compiled code, an interrupt is delivered again by a timer
+    (`launch._redeliver_interrupts`); the progress steps must not raise it as well, or the
+    second would land after the command reported the first (a run killed by SIGINT, CI once)."""
+    import time
+
+    from plumbing.launch import _redeliver_interrupts
+
+    def handler(args):
+        try:  # as numba's callback swallows it, then reports it to the unraisable hook
+            signal.raise_signal(signal.SIGINT)
+        except KeyboardInterrupt:
+            _redeliver_interrupts(type("Unraisable", (), {"exc_type": KeyboardInterrupt})())
+        with Progress(10**9, "work", enabled=False) as bar:
+            deadline = time.time() + 10
+            while time.time() < deadline:  # the redelivered interrupt arrives while the work goes on
+                bar.advance()
+        return 0
+
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    try:
+        assert run_command("tool", _parser_with(handler), []) == 130
+        try:
+            time.sleep(0.2)  # a second delivery would arrive here, outside the command
+        except KeyboardInterrupt:
+            pytest.fail("the lost interrupt was delivered twice")
+    finally:
+        signal.signal(signal.SIGINT, before[0])
+        signal.signal(signal.SIGTERM, before[1])
