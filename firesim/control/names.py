@@ -32,7 +32,7 @@ POLICY_HELP = ("default (nearest fire), expert (plans with the true fire model),
                "(rollouts on that policy's market) or rl:DIR/model.zip (a reinforcement-learning baseline, "
                "`firesim rl train`)")
 PLANNER = "planner:"
-RL_PREFIX = "rl:"  # the one definition (`firesim.control.rl_controller` takes it from here)
+RL_PREFIX = "rl:"
 NAMED = ("default", "expert")
 # Policies shipped with the package, by name. `iterated` is round 3 of
 # `firesim iterate --rounds 3 --seed 1` (docs/guide/learning.md, "The iterated policy").
@@ -62,7 +62,7 @@ def resolve_policy(spec: str) -> DefaultPolicy | Expert | LinearPolicy | Boosted
     if spec.startswith(PLANNER):
         return RolloutPlanner(load_firesim_policy(spec.removeprefix(PLANNER)), name=spec)
     if spec.startswith(RL_PREFIX):
-        return RLController(spec.removeprefix(RL_PREFIX))
+        return RLController(spec.removeprefix(RL_PREFIX), name=spec)
     return load_firesim_policy(spec)
 
 

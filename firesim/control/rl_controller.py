@@ -16,7 +16,6 @@ from pathlib import Path
 
 import numpy as np
 
-from firesim.control.names import RL_PREFIX
 from firesim.control.observation import Observer, observation_size, team_state
 from firesim.core.environment import BatchState, Layout
 from market import UNASSIGNED
@@ -30,9 +29,9 @@ class ModelMismatch(InputError, ValueError):
 
 
 class RLController:
-    def __init__(self, model_path: str | Path) -> None:
-        path = Path(model_path)
-        self.path, self.name = path, f"{RL_PREFIX}{path}"
+    def __init__(self, model_path: str | Path, name: str | None = None) -> None:
+        path = Path(model_path)  # name: as the policy was asked for (`rl:DIR/model.zip`), its path by default
+        self.path, self.name = path, name if name is not None else str(path)
         info = _summary(path)
         self.slots, self.agents, self.algo = info["slots"], info["agents"], info["algo"]
         self._model = _load(path, self.algo)

@@ -10,25 +10,26 @@ import numpy as np
 from numba import njit
 
 from firesim.core.streams import Streams, call_next_double
-from firesim.world.town import TownLayout, WorldError
 
 _CROWDED_ATTEMPTS = 20_000  # draws before a full block lets its buildings shrink below min_side
 _SMALLEST_SIDE = 1.0  # metres
 _PLACED, _CROWDED, _TOO_SMALL = 0, 1, 2  # how filling a block ended
 
 
-def fill_block(x0: float, y0: float, side: float, count: int, rng: np.random.Generator,
-               layout: TownLayout) -> np.ndarray:
+def fill_block(x0: float, y0: float, side: float, count: int, rng: np.random.Generator, max_side: float,
+               min_side: float, min_gap: float) -> tuple[np.ndarray, str | None]:
     """(count, 4) non-overlapping rectangles (x0, y0, x1, y1), at least min_gap apart, placed in
-    a square block by rejection sampling: each try draws a size, then a place."""
+    a square block by rejection sampling: each try draws a size, then a place. With them, why
+    the block could not be filled (None when it was; else the rectangles are those placed
+    before it gave up), which the town raises as a `WorldError`."""
     stream = Streams((rng,))
     placed, status = _fill(stream.next_double[0], stream.states[0], float(x0), float(y0), float(side), int(count),
-                           float(layout.max_side), float(layout.min_side), float(layout.min_gap))
+                           float(max_side), float(min_side), float(min_gap))
     if status == _CROWDED:
-        raise WorldError(f"cannot place {count} buildings in a block of {side:.0f} m")
+        return placed, f"cannot place {count} buildings in a block of {side:.0f} m"
     if status == _TOO_SMALL:
-        raise WorldError(f"a block of {side:.1f} m is narrower than its buildings (up to {layout.max_side:g} m)")
-    return placed
+        return placed, f"a block of {side:.1f} m is narrower than its buildings (up to {max_side:g} m)"
+    return placed, None
 
 
 @njit(cache=True, nogil=True)

@@ -138,7 +138,11 @@ def generate_world(n_buildings: int, rng: np.random.Generator, layout: TownLayou
     for slot, count in zip(chosen, counts, strict=True):
         bx = (slot % per_side) * pitch + layout.street_width / 2
         by = (slot // per_side) * pitch + layout.street_width / 2
-        rects.extend(fill_block(bx, by, block_side, int(count), rng, layout))
+        placed, refusal = fill_block(bx, by, block_side, int(count), rng, layout.max_side, layout.min_side,
+                                     layout.min_gap)
+        if refusal is not None:
+            raise WorldError(refusal)
+        rects.extend(placed)
     x0, y0, x1, y1 = np.array(rects, dtype=float).reshape(-1, 4).T
     centers, sizes = np.column_stack([(x0 + x1) / 2, (y0 + y1) / 2]), np.column_stack([x1 - x0, y1 - y0])
     footprints = geometry.rectangles(centers, sizes)

@@ -137,7 +137,6 @@ def test_compiled_blocks_draw_as_the_generators_methods(layout):
     `Generator.uniform` and places the same buildings, crowded blocks and refusals included;
     the generator goes on alike."""
     from firesim.world.blocks import fill_block
-    from firesim.world.town import WorldError
 
     rng = np.random.default_rng(4)
     refused = set()
@@ -147,12 +146,13 @@ def test_compiled_blocks_draw_as_the_generators_methods(layout):
         seed = int(rng.integers(2**32))
         ours, theirs = np.random.default_rng(seed), np.random.default_rng(seed)
         want = _fill_block_in_python(x0, y0, side, count, theirs, layout)
+        placed, refusal = fill_block(x0, y0, side, count, ours, layout.max_side, layout.min_side, layout.min_gap)
         if isinstance(want, str):
-            with pytest.raises(WorldError, match="cannot place" if want == "crowded" else "narrower"):
-                fill_block(x0, y0, side, count, ours, layout)
+            assert refusal is not None and ("cannot place" if want == "crowded" else "narrower") in refusal
             refused.add(want)
             continue
-        np.testing.assert_array_equal(fill_block(x0, y0, side, count, ours, layout), want)
+        assert refusal is None
+        np.testing.assert_array_equal(placed, want)
         assert ours.random() == theirs.random()
     assert refused  # some blocks too small for their buildings were met
 
