@@ -9,6 +9,7 @@ import difflib
 import os
 import re
 import sys
+import tempfile
 import warnings
 from collections.abc import Callable
 from pathlib import Path
@@ -72,14 +73,29 @@ def _under_a_file(path: Path) -> Path | None:
 
 def _unwritable(path: Path) -> str | None:
     """Why nothing can be written at `path`, judged at its nearest existing folder (a read-only
-    file system, no permission), so a command refuses before its work rather than after."""
+    file system, no permission, a folder that refuses new files whatever its permissions say),
+    so a command refuses before its work rather than after."""
     for parent in path.absolute().parents:
         if parent.is_dir():
             if os.access(parent, os.W_OK | os.X_OK):
-                return None
+                refusal = _refuses_new_files(parent)
+                return None if refusal is None else f"{short_repr(str(parent))} takes no new files ({refusal})"
             read_only = os.statvfs(parent).f_flag & os.ST_RDONLY
             return f"{short_repr(str(parent))} is on a read-only file system" if read_only else \
                 f"{short_repr(str(parent))} is not writable"
+    return None
+
+
+def _refuses_new_files(folder: Path) -> str | None:
+    """The system's reason when `folder` will not take a new file although access() allows it
+    (a pseudo file system such as /proc, a share that maps root to nobody), found by making an
+    empty file there and removing it at once."""
+    try:
+        handle, name = tempfile.mkstemp(dir=folder, prefix=".write-probe-")
+    except OSError as error:
+        return (error.strerror or type(error).__name__).lower()
+    os.close(handle)
+    os.unlink(name)
     return None
 
 

@@ -503,7 +503,7 @@ def _run(main, argv) -> int:
     ["iterate", "--rounds", "1", "--out", "{out}/it"], ["learning-curve", "--out", "{out}/lc"],
     ["policy", "{policy}", "--png", "{out}/card.png"],
 ])
-@pytest.mark.parametrize("why", ["read-only", "no permission"])
+@pytest.mark.parametrize("why", ["read-only", "no permission", "no new files"])
 def test_an_output_on_a_read_only_disk_is_refused_before_any_work(argv, why, tmp_path, capsys, monkeypatch):
     # As root the folder's mode would not stop a write, so the system's answers are what is simulated.
     import plumbing.commands as commands
@@ -511,8 +511,17 @@ def test_an_output_on_a_read_only_disk_is_refused_before_any_work(argv, why, tmp
     monkeypatch.chdir(tmp_path)  # short names, so that the refusal shows them whole
     out = tmp_path / "locked"
     out.mkdir()
-    real_access, real_statvfs = os.access, os.statvfs
-    monkeypatch.setattr(commands.os, "access", lambda p, mode: False if Path(p) == out else real_access(p, mode))
+    real_access, real_statvfs, real_mkstemp = os.access, os.statvfs, commands.tempfile.mkstemp
+    refused = why == "no new files"  # access() allows it, the folder still refuses a file (as /proc does)
+    monkeypatch.setattr(commands.os, "access",
+                        lambda p, mode: refused if Path(p) == out else real_access(p, mode))
+
+    def mkstemp(dir=None, **kwargs):
+        if Path(dir) == out:
+            raise FileNotFoundError(2, "No such file or directory")
+        return real_mkstemp(dir=dir, **kwargs)
+
+    monkeypatch.setattr(commands.tempfile, "mkstemp", mkstemp)
 
     class Flags:
         def __init__(self, path):
@@ -522,8 +531,26 @@ def test_an_output_on_a_read_only_disk_is_refused_before_any_work(argv, why, tmp
     monkeypatch.setattr(commands.os, "statvfs", Flags)
     monkeypatch.setattr("firesim.learning.training.train_policy", lambda *a, **k: pytest.fail("trained first"))
     line = _one_line_refusal(_run(firesim_main, [a.format(out="locked", policy="iterated") for a in argv]), capsys)
-    assert "'locked" in line and ("read-only" in line if why == "read-only" else "not writable" in line)
+    expected = {"read-only": "read-only", "no permission": "not writable", "no new files": "takes no new files"}[why]
+    assert "'locked" in line and expected in line
     assert list(out.iterdir()) == []
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="a /proc file system (Linux)")
+@pytest.mark.parametrize("argv", [["train", "--out", "/proc/p.yaml"], ["iterate", "--rounds", "1", "--out", "/proc/it"],
+                                  ["demos", "author", "--web", "--out", "/proc/d.yaml"]])
+def test_an_output_in_a_folder_that_takes_no_files_is_refused_whatever_its_mode(argv, capsys):
+    """/proc's mode lets root write, but it takes no new file: the refusal comes before any work."""
+    line = _one_line_refusal(_run(firesim_main, argv), capsys)
+    assert "'/proc' takes no new files" in line or "'/proc' is not writable" in line
+
+
+def test_a_writable_folders_probe_leaves_nothing_behind(tmp_path):
+    from plumbing.commands import output_file, output_folder
+
+    assert output_file((".yaml",))(str(tmp_path / "p.yaml")) == tmp_path / "p.yaml"
+    assert output_folder(str(tmp_path / "new" / "deeper")) == tmp_path / "new" / "deeper"
+    assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.parametrize("free_mib, when", [(0.5, "at the start"), (7.9, "at the start"), (64, "as it grows")])
