@@ -31,9 +31,11 @@ class EnvSettings:
         """Settings checked once; `max_cycles` is PettingZoo's name for `ticks` (default 500)."""
         if ticks is not None and max_cycles is not None and ticks != max_cycles:
             raise ValueError(f"settings ticks and max_cycles: one length, two values ({ticks!r} and {max_cycles!r})")
+        length = "ticks" if ticks is not None or max_cycles is None else "max_cycles"  # as the caller named it
         ticks = next((v for v in (ticks, max_cycles) if v is not None), 500)
-        agents, buildings, ticks = (LIMITS[name].check(name, value)
-                                    for name, value in (("agents", agents), ("buildings", buildings), ("ticks", ticks)))
+        agents, buildings = (LIMITS[name].check(name, value) for name, value in (("agents", agents),
+                                                                                 ("buildings", buildings)))
+        ticks = LIMITS["ticks"].check(length, ticks)
         if max_buildings is not None:
             max_buildings = LIMITS["buildings"].check("max_buildings", max_buildings)
         if not isinstance(world, str | Path) or not str(world).strip():

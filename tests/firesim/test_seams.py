@@ -139,3 +139,13 @@ def test_options_hold_to_the_same_table(name, data):
     with pytest.raises(SystemExit), contextlib.redirect_stderr(err):
         build_parser().parse_args([*OPTIONS[name], str(data.draw(outside(name)))])
     assert limit.expected in err.getvalue()
+
+
+@settings(max_examples=20, deadline=None)
+@given(value=outside("ticks"))
+def test_an_episode_length_out_of_range_is_named_as_given(value):
+    """PettingZoo's max_cycles is the env's ticks: a refusal names the setting the caller used."""
+    with pytest.raises(ValueError, match="setting max_cycles: expected a whole number"):
+        EnvSettings.checked(max_cycles=value)
+    with pytest.raises(ValueError, match="setting ticks: expected a whole number"):
+        EnvSettings.checked(ticks=value)
