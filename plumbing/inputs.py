@@ -131,6 +131,14 @@ class _StrictLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep)
 
 
+# YAML 1.2's floats: PyYAML follows YAML 1.1, where a number in exponent notation needs a dot
+# (1.0e-3) and `1e-3` or `2E5`, as people write them by hand, would be read as text and refused.
+_StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."))
+
+
 def read_yaml(path: str | Path, max_bytes: int = MAX_FILE_BYTES) -> Any:
     """Parse a YAML (or JSON) file of at most `max_bytes` with the strict safe loader."""
     text = read_text(path, max_bytes)

@@ -110,6 +110,23 @@ def test_deep_nesting_is_an_input_error_in_yaml_and_json(tmp_path, depth):
             reader(path)
 
 
+@HOSTILE
+@given(mantissa=st.one_of(st.integers(-10**6, 10**6).map(str), st.decimals(-1000, 1000, places=3).map(str)),
+       marker=st.sampled_from("eE"), sign=st.sampled_from(["", "-", "+"]), exponent=st.integers(0, 300))
+def test_numbers_in_exponent_notation_are_numbers_as_people_write_them(tmp_path, mantissa, marker, sign, exponent):
+    """`1e-3` is a number (YAML 1.2), not the text YAML 1.1 would make of it for want of a dot."""
+    text = f"{mantissa}{marker}{sign}{exponent}"
+    path = tmp_path / "n.yaml"
+    path.write_text(f"weights: [{text}]\n")
+    assert read_yaml(path) == {"weights": [float(text)]}
+
+
+def test_a_policy_weight_written_as_1e_minus_3_is_read_as_a_number(tmp_path):
+    path = tmp_path / "p.yaml"
+    path.write_text("version: 1\ndomain: firesim\nfeatures: [fire, size]\nweights: [1e-3, -2E2]\n")
+    assert list(load_policy(path, "firesim").weights) == [0.001, -200.0]
+
+
 @pytest.mark.parametrize("text", ["version: 1\nversion: 2\n", "size: [" + "9" * 5000 + ", 1]\n",
                                   "a: !!python/object:os.system ls\n", "{[1, 2]: 3}\n"])
 def test_duplicate_keys_huge_literals_and_tags_are_input_errors(tmp_path, text):
