@@ -16,7 +16,7 @@ import numpy as np
 
 from learner.boosting import BoostedPolicy, RegressionTree
 from learner.policy import LinearPolicy
-from plumbing.inputs import Fields, as_list, as_mapping, finite_number, read_yaml
+from plumbing.inputs import Fields, as_list, as_mapping, expect_kind, finite_number, read_yaml
 
 POLICY_VERSION = 1
 MODELS = ("linear", "boosted")
@@ -32,7 +32,9 @@ def load_policy(path: str | Path, domain: str, known_features: tuple[str, ...] |
                 known_interactions: tuple[str, ...] = ()) -> LinearPolicy | BoostedPolicy:
     """The policy in `path` for `domain`: its features must be among `known_features` (any, if
     None), its interactions among `known_interactions`."""
-    top = Fields(read_yaml(path, MAX_BYTES), path, known=FIELDS)
+    document = read_yaml(path, MAX_BYTES)
+    expect_kind(document, path, "policy file", domain)
+    top = Fields(document, path, known=FIELDS)
     top.expect_header(POLICY_VERSION, domain, "policy")
     model = top.get("model", _model, "linear or boosted", "linear")
     names = tuple(top.get("features", _names, "a non-empty list of distinct feature names"))

@@ -273,6 +273,46 @@ class Fields:
         return base if index is None else f"{base}[{index}]"
 
 
+def kind_of_file(data: Any) -> tuple[str, str | None] | None:
+    """What project file a parsed document is, going by its top-level fields: (kind, domain),
+    kind one of "policy file", "demonstrations file", "world file", "GeoJSON map"; None when it
+    is none of these."""
+    if not isinstance(data, dict):
+        return None
+    keys = {key for key in data if isinstance(key, str)}
+    domain = data.get("domain") if isinstance(data.get("domain"), str) else None
+    if "features" in keys and keys & {"weights", "trees"}:
+        return "policy file", domain
+    if "examples" in keys:
+        return "demonstrations file", domain
+    if {"size", "buildings"} <= keys:
+        return "world file", None
+    if data.get("type") == "FeatureCollection":
+        return "GeoJSON map", None
+    return None
+
+
+def expect_kind(data: Any, path: str | Path, kind: str, domain: str | None = None) -> None:
+    """Refuse, saying what it is, a project file of another kind, or of another domain, given
+    where a `kind` of `domain` is expected (before its fields are read, which would only say
+    that the first of them is unknown)."""
+    found = kind_of_file(data)
+    if found is None:
+        return
+    found_kind, found_domain = found
+    if found_kind == kind:
+        if domain is None or found_domain in (None, domain):
+            return
+        raise InputError(f"{path}: domain: expected '{domain}', got {short_repr(found_domain)} (a {kind} for "
+                         "another domain)")
+    what = f"{found_domain} {found_kind}" if found_domain else found_kind
+    raise InputError(f"{path}: is {_article(what)} {what}, not {_article(kind)} {kind}")
+
+
+def _article(phrase: str) -> str:
+    return "an" if phrase[:1].lower() in "aeiou" else "a"
+
+
 def _suggestion(name: Any, known: tuple[str, ...]) -> str:
     close = difflib.get_close_matches(str(name)[:40], known, n=1, cutoff=0.6)
     return f" (did you mean '{close[0]}'?)" if close else ""

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from plumbing.inputs import Fields, as_list, atomic_write_text, fraction, read_yaml
+from plumbing.inputs import Fields, as_list, atomic_write_text, expect_kind, fraction, read_yaml
 from strategy_game.features import placement_order, task_features
 from strategy_game.rules import GameParams
 
@@ -40,7 +40,9 @@ def load_game_demos(path: str | Path, params: GameParams = GameParams()) -> tupl
     """Load and validate game demonstrations: every example places the team's `params.n_agents`
     agents over `params.passages` passages."""
     path = Path(path)
-    top = Fields(read_yaml(path), path, known=("version", "domain", "opponent", "examples"))
+    document = read_yaml(path)
+    expect_kind(document, path, "demonstrations file", DOMAIN)
+    top = Fields(document, path, known=("version", "domain", "opponent", "examples"))
     top.expect_header(VERSION, DOMAIN, "demonstration file")
     opponent = str(top.get("opponent", str, "the opponent's name", ""))
     raw = top.get("examples", as_list, "a list of examples")

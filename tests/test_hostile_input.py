@@ -25,6 +25,7 @@ from plumbing.inputs import MAX_DEPTH, InputError, read_json, read_yaml
 from strategy_game.cli.main import main as game_main
 from strategy_game.demos import load_game_demos
 
+ROOT = Path(__file__).resolve().parents[1]
 BAD = Path(__file__).resolve().parent / "data" / "bad"
 HOSTILE = settings(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
@@ -108,6 +109,46 @@ def test_deep_nesting_is_an_input_error_in_yaml_and_json(tmp_path, depth):
             continue
         with pytest.raises(InputError):
             reader(path)
+
+
+PROJECT_FILES = {  # one of each kind of file the project reads, as (kind, domain) and its text
+    ("policy file", "firesim"): (ROOT / "firesim/data/policies/iterated.yaml").read_text(),
+    ("demonstrations file", "firesim"): (ROOT / "firesim/data/demos.yaml").read_text(),
+    ("world file", None): "version: 1\nsize: [50, 50]\nbuildings:\n  - {id: b0, center: [20, 20], size: [8, 8]}\n",
+    ("GeoJSON map", None): (ROOT / "tests/data/towns/courtyard.geojson").read_text(),
+    ("policy file", "strategy_game"): "version: 1\ndomain: strategy_game\nfeatures: [advantage]\nweights: [1.0]\n",
+    ("demonstrations file", "strategy_game"): (
+        "version: 1\ndomain: strategy_game\nopponent: sneaky\nexamples:\n"
+        "  - {advantages: [0.5, 0.5, 0.5], offense: [4, 0, 0], defense: [4, 0, 0]}\n"),
+}
+KIND_LOADERS = {  # what each loader expects, and the loader
+    ("policy file", "firesim"): lambda path: load_policy(path, "firesim"),
+    ("policy file", "strategy_game"): lambda path: load_policy(path, "strategy_game"),
+    ("demonstrations file", "firesim"): load_demos,
+    ("demonstrations file", "strategy_game"): load_game_demos,
+    ("world file", None): load_world,
+}
+
+
+@pytest.mark.parametrize("given_kind", sorted(PROJECT_FILES, key=str))
+@pytest.mark.parametrize("expected_kind", sorted(KIND_LOADERS, key=str))
+def test_a_project_file_given_in_anothers_place_is_named_for_what_it_is(given_kind, expected_kind, tmp_path):
+    """A policy given as demonstrations, a game's demonstrations given to the fire domain, a map
+    given as a policy: the one line says what the file is, not that its first field is unknown."""
+    if given_kind == expected_kind or given_kind == ("GeoJSON map", None) and expected_kind == ("world file", None):
+        pytest.skip("the file is what the loader reads")
+    path = tmp_path / ("f.geojson" if given_kind[0] == "GeoJSON map" else "f.yaml")
+    path.write_text(PROJECT_FILES[given_kind])
+    with pytest.raises(InputError) as refusal:
+        KIND_LOADERS[expected_kind](path)
+    kind, domain = given_kind
+    line = str(refusal.value)
+    if kind == expected_kind[0]:  # the same kind for another domain: the domain field says so
+        assert f"domain: expected '{expected_kind[1]}', got '{domain}' (a {kind} for another domain)" in line
+    else:
+        assert f"is a{'n' if (domain or kind)[0] in 'aeiou' else ''} {domain + ' ' if domain else ''}{kind}, " \
+               f"not a {expected_kind[0]}" in line
+    assert str(path) in line and "\n" not in line
 
 
 @HOSTILE

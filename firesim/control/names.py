@@ -12,7 +12,6 @@ its parser (and answers --help or a bad option) without loading the simulation.
 from __future__ import annotations
 
 import difflib
-import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -76,14 +75,7 @@ def load_firesim_policy(path: str | Path) -> LinearPolicy | BoostedPolicy:
     path = bundled_policy_path(str(path)) or path
     if not Path(path).exists():
         raise InputError(_unknown_name(str(path)))
-    try:
-        return load_policy(path, domain="firesim", known_features=FEATURE_NAMES, known_interactions=INTERACTIONS)
-    except InputError:
-        kind = _other_kind(path)
-        if kind:
-            raise InputError(f"{short_path(path)}: is {kind}, not a policy (policies are written by "
-                             "`firesim train`)") from None
-        raise
+    return load_policy(path, domain="firesim", known_features=FEATURE_NAMES, known_interactions=INTERACTIONS)
 
 
 def _unknown_name(spec: str) -> str:
@@ -95,22 +87,6 @@ def _unknown_name(spec: str) -> str:
     hint = f"; did you mean {near[0]!r}?" if near else ""
     return (f"{short_path(spec)}: no such file or policy name{hint} (expected {', '.join(names)}, a policy file, "
             f"{PLANNER}POLICY.yaml or {RL_PREFIX}DIR/model.zip)")
-
-
-def _other_kind(path: str | Path) -> str | None:
-    """What a project file that is no policy is, going by the top-level fields in its first
-    64 KB (None: not one of ours); the file is not parsed again, however large it is."""
-    try:
-        with open(path, "rb") as handle:
-            head = handle.read(64 * 1024).decode("utf-8", errors="replace")
-    except OSError:
-        return None
-    fields = set(re.findall(r"^([A-Za-z_]+):", head, re.M))
-    if fields & {"worlds", "demonstrations"} or {"examples", "domain"} <= fields and "weights" not in fields:
-        return "a demonstrations file"
-    if {"buildings", "size"} <= fields:
-        return "a world file"
-    return None
 
 
 def policy_file(spec: str) -> str | None:

@@ -39,6 +39,7 @@ from plumbing.inputs import (
     as_mapping,
     atomic_write_text,
     boolean,
+    expect_kind,
     finite_number,
     fraction,
     read_yaml,
@@ -117,7 +118,9 @@ def bundled_path() -> Path:
 
 def load_demos(path: str | Path) -> DemoSet:
     path = Path(path)
-    top = Fields(read_yaml(path), path, known=("version", "domain", "worlds", "examples"))
+    document = read_yaml(path)
+    expect_kind(document, path, "demonstrations file", DOMAIN)
+    top = Fields(document, path, known=("version", "domain", "worlds", "examples"))
     top.expect_header(DEMOS_VERSION, DOMAIN, "demonstration file")
     worlds: dict[str, World] = {}
     for name, spec in top.get("worlds", as_mapping, "a mapping of world names to worlds", {}).items():

@@ -19,6 +19,7 @@ from plumbing.inputs import (
     Fields,
     as_list,
     atomic_write_text,
+    expect_kind,
     finite_number,
     positive_number,
     read_yaml,
@@ -89,6 +90,7 @@ def _point(value) -> np.ndarray:
 
 
 def world_from_dict(doc, path: str | Path) -> World:
+    expect_kind(doc, path, "world file")
     top = Fields(doc, path, known=("version", "size", "buildings", "agents", "station", "fires"))
     top.expect_header(WORLD_VERSION)
     width, height = top.get("size", lambda v: [positive_number(x) for x in _pair(v)],
