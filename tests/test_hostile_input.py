@@ -130,13 +130,14 @@ KIND_LOADERS = {  # what each loader expects, and the loader
 }
 
 
-@pytest.mark.parametrize("given_kind", sorted(PROJECT_FILES, key=str))
-@pytest.mark.parametrize("expected_kind", sorted(KIND_LOADERS, key=str))
+MISPLACED = [(given, expected) for given in sorted(PROJECT_FILES, key=str) for expected in sorted(KIND_LOADERS, key=str)
+             if given != expected and not (given[0] == "GeoJSON map" and expected[0] == "world file")]  # a map: a world
+
+
+@pytest.mark.parametrize("given_kind, expected_kind", MISPLACED)
 def test_a_project_file_given_in_anothers_place_is_named_for_what_it_is(given_kind, expected_kind, tmp_path):
     """A policy given as demonstrations, a game's demonstrations given to the fire domain, a map
     given as a policy: the one line says what the file is, not that its first field is unknown."""
-    if given_kind == expected_kind or given_kind == ("GeoJSON map", None) and expected_kind == ("world file", None):
-        pytest.skip("the file is what the loader reads")
     path = tmp_path / ("f.geojson" if given_kind[0] == "GeoJSON map" else "f.yaml")
     path.write_text(PROJECT_FILES[given_kind])
     with pytest.raises(InputError) as refusal:
