@@ -265,8 +265,7 @@ class Fields:
         if domain is not None:
             name = self.get("domain", str, f"the domain name '{domain}'")
             if name != domain:
-                raise self.error("domain", f"expected '{domain}', got {short_repr(name)} (a {kind} for another "
-                                           "domain)")
+                raise self.error("domain", _another_domain(domain, name, kind))
 
     def child(self, name: str, index: int | None = None) -> str:
         base = ".".join(x for x in (self.where, name) if x)
@@ -303,10 +302,13 @@ def expect_kind(data: Any, path: str | Path, kind: str, domain: str | None = Non
     if found_kind == kind:
         if domain is None or found_domain in (None, domain):
             return
-        raise InputError(f"{path}: domain: expected '{domain}', got {short_repr(found_domain)} (a {kind} for "
-                         "another domain)")
+        raise InputError(f"{path}: domain: {_another_domain(domain, found_domain, kind)}")
     what = f"{found_domain} {found_kind}" if found_domain else found_kind
     raise InputError(f"{path}: is {_article(what)} {what}, not {_article(kind)} {kind}")
+
+
+def _another_domain(expected: str, found: Any, kind: str) -> str:
+    return f"expected '{expected}', got {short_repr(found)} (a {kind} for another domain)"
 
 
 def _article(phrase: str) -> str:
